@@ -400,8 +400,9 @@ class RoadSurface:
         if self._s is not None and len(self._s) != len(pts):
             self.reset()
         dirs = np.asarray(directions, dtype=float).reshape(-1, 3)[:, :2]
-        norm = np.linalg.norm(dirs, axis=1, keepdims=True)
-        tangent = np.where(norm > 1e-12, dirs / np.where(norm > 1e-12, norm, 1.0), [[1.0, 0.0]])
+        norm = np.hypot(dirs[:, 0], dirs[:, 1])[:, None]      # (hypot, not linalg.norm: called per exchange)
+        ok = norm > 1e-12
+        tangent = np.where(ok, dirs / np.where(ok, norm, 1.0), [[1.0, 0.0]])
         if self.coordinate == "x":
             s = pts[:, 0].copy()
             tangent = np.tile([1.0, 0.0], (len(pts), 1))
@@ -409,7 +410,8 @@ class RoadSurface:
             if self._s is None:
                 s = pts[:, 0].copy()
             else:
-                s = self._s + np.linalg.norm(pts[:, :2] - self._last[:, :2], axis=1)
+                d = pts[:, :2] - self._last[:, :2]
+                s = self._s + np.hypot(d[:, 0], d[:, 1])
             self._s, self._last = s, pts.copy()
         if t_ns is not None:
             self._t_ns = t_ns
@@ -419,6 +421,9 @@ class RoadSurface:
         s, tangent = self.coordinates(points, directions, t_ns)
         h = np.asarray(self.profile.height(s), dtype=float).reshape(-1)
         dh = np.asarray(self.profile.slope(s), dtype=float).reshape(-1)
-        normals = np.column_stack([-dh * tangent[:, 0], -dh * tangent[:, 1], np.ones_like(dh)])
-        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        normals = np.empty((len(dh), 3))
+        normals[:, 0] = -dh * tangent[:, 0]
+        normals[:, 1] = -dh * tangent[:, 1]
+        normals[:, 2] = 1.0
+        normals /= np.sqrt(1.0 + dh * dh)[:, None]      # |(-dh t, 1)| with |t| = 1
         return h, normals

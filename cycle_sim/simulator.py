@@ -21,16 +21,16 @@ for the topics.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
 from .errors import ConfigError, ModelError, NumericalError
-from .model.contact import wheel_geometry
-from .model.dynamics import Evaluation, evaluate, full_speeds
+from .model.dynamics import Evaluation, evaluate
 from .model.integrate import _check
-from .model.kinematics import positions, velocities
+from .model.poses import Poses, poses as model_poses, unpack as unpack_poses
 
 INITIAL_KINDS = ("auto", "straight", "trim")
 
@@ -166,6 +166,7 @@ class Simulator:
             raise ConfigError(f"exchange_period {exchange_period:g} s: expected a whole multiple of dt {dt:g} s")
         self.substeps = self.exchange_ns // self.step_ns
         self.dt = self.step_ns / 1e9
+        self._poses_compiled = True
         self.road_index = [model.inputs.index(w.road_input) if w.road_input in model.inputs else None
                            for w in model.wheels]
         self.reset()
@@ -176,7 +177,7 @@ class Simulator:
         self.x = self.x0.copy()
         self.inputs = self.inputs0.copy()
         self.rhs_evaluations = 0
-        self._pos_cache = None
+        self._poses_cache = None
 
     @property
     def t_ns(self) -> int:
@@ -201,43 +202,34 @@ class Simulator:
         The road under a compliant disc is taken at the height currently applied
         (the previous exchange's), which is all the road query needs (x, y).
         """
-        model = self.model
-        kin, geos = self._positions()
-        result = []
-        for i, w in enumerate(model.wheels):
-            g = geos[i]
-            point = np.real(g.point)
-            if w.contact == "disc" and g.radial is not None:
-                h = self.inputs[self.road_index[i]] if self.road_index[i] is not None else 0.0
-                cos_c = float(np.real(g.normal @ g.radial))
-                point = point - float(np.real(g.normal @ g.point + h)) / cos_c * np.real(g.radial)
-            result.append({"point": point + np.real(kin.offset), "long": np.real(g.long),
-                           "lat": np.real(g.lat), "normal": np.real(g.normal)})
-        return result
+        return self.poses().contacts
 
-    def _positions(self):
-        """Poses and wheel geometries at x_k (kept until the state changes)."""
-        if self._pos_cache is None:
-            kin = positions(self.model, self.x[:self.model.n])
-            self._pos_cache = (kin, [wheel_geometry(self.model, kin, w, rates=False) for w in self.model.wheels])
-        return self._pos_cache
-
-    def kinematics(self):
-        """(kin with velocities, full speeds, wheel geometries) at x_k: what odometry and joints need."""
-        model = self.model
-        uR = self.x[model.n:model.n + len(model.indep)]
-        kin, geos = self._positions()
-        u, _ = full_speeds(model, kin, geos, uR)
-        velocities(model, kin, u)
-        return kin, u, geos
+    def poses(self) -> Poses:
+        """Body poses and velocities, contact frames and full speeds at x_k
+        (model/poses.py; the compiled part when there is a kernel), kept until
+        the state changes."""
+        if self._poses_cache is None:
+            if self.kernel is not None and self._poses_compiled:
+                try:
+                    self._poses_cache = unpack_poses(self.model, self.kernel.poses(self.x, self.inputs))
+                except ModelError as err:     # TracingError / CompileError: the numpy path, said once
+                    self._poses_compiled = False
+                    warnings.warn(f"{self.model.name}: poses on numpy ({err})", RuntimeWarning, stacklevel=2)
+            if self._poses_cache is None:
+                self._poses_cache = model_poses(self.model, self.x, self.inputs)
+        return self._poses_cache
 
     def evaluate(self, inputs: Sequence[float]) -> Evaluation:
-        """Outputs (and kinematics) at (t_k, x_k, inputs)."""
+        """Outputs (and kinematics) at (t_k, x_k, inputs).
+
+        With a kernel, ``kin`` is the :class:`Poses` of x_k (t, R, V, offset,
+        velocity(): what odometry needs) and ``u`` the full speeds.
+        """
         u_in = np.asarray(inputs, dtype=float)
         if self.kernel is not None:
             outputs = self.kernel.outputs(self.t, self.x, u_in)
-            kin, u, geos = self.kinematics()
-            return Evaluation(None, u, None, kin, geos, outputs)
+            p = self.poses()
+            return Evaluation(None, p.u, None, p, None, outputs)
         ev = evaluate(self.model, self.t, self.x, u_in, want_outputs=True)
         self.rhs_evaluations += 1
         return ev
@@ -259,7 +251,7 @@ class Simulator:
             self.x = np.array(x_new, dtype=float)
             self.inputs = u.copy()
             self.k += 1
-            self._pos_cache = None
+            self._poses_cache = None
             return self.x
         f = lambda tt, xx: evaluate(model, tt, xx, u).xdot
         for j in range(self.substeps):
@@ -275,7 +267,7 @@ class Simulator:
         self.x = np.real(x)
         self.inputs = u.copy()
         self.k += 1
-        self._pos_cache = None
+        self._poses_cache = None
         return self.x
 
     # ------------------------------------------------------------------ inputs

@@ -130,6 +130,39 @@ def test_outputs_match_numpy(kernels, name):
             assert abs(got[k] - v) <= 1e-10 * max(1.0, abs(v)), k
 
 
+@pytest.mark.parametrize("name", MACHINES)
+def test_poses_match_numpy_and_kinematics(kernels, name):
+    """The compiled ``poses`` part (what the dynamics node publishes per
+    exchange) equals the numpy pose vector, and that vector is the kinematics
+    itself: body origins/rotations from positions(), speeds from full_speeds(),
+    contact points on the ground (road height 0, flat road)."""
+    from cycle_sim.model.contact import wheel_geometry
+    from cycle_sim.model.dynamics import full_speeds
+    from cycle_sim.model.kinematics import positions
+    from cycle_sim.model.poses import poses, unpack
+
+    model, kern = kernels(name)
+    for x, u in list(random_states(model, name, count=4)) + lifted_states(model, name)[:2]:
+        ref = poses(model, x, u)
+        got = unpack(model, kern.poses(x, u))
+        for a, b in ((got.t, ref.t), (got.R, ref.R), (got.V, ref.V), (got.u, ref.u)):
+            assert rel(a, b) <= 1e-10
+        for ga, gb in zip(got.contacts, ref.contacts):
+            for key in ga:
+                assert rel(ga[key], gb[key]) <= 1e-10
+        kin = positions(model, x[:model.n])
+        geos = [wheel_geometry(model, kin, w, rates=False) for w in model.wheels]
+        speeds, _ = full_speeds(model, kin, geos, x[model.n:model.n + len(model.indep)])
+        assert rel(ref.t, np.real(kin.t)) <= 1e-14 and rel(ref.R, np.real(kin.R)) <= 1e-14
+        assert rel(ref.u, np.real(speeds)) <= 1e-12
+        for w, c in zip(model.wheels, ref.contacts):
+            assert abs(np.linalg.norm(c["normal"]) - 1.0) < 1e-12
+            if w.contact == "disc" and w.road_input in model.inputs:
+                h = u[model.inputs.index(w.road_input)]
+                # the reported point lies on the road plane at the applied height
+                assert abs(c["normal"] @ (c["point"] - ref.offset) + h) <= 1e-12
+
+
 @pytest.mark.parametrize("name", ["sharp1971", "sl2001", "whipple_benchmark"])
 def test_complex_step_jacobian_matches_numpy(kernels, name):
     model, kern = kernels(name)

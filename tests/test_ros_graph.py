@@ -486,3 +486,51 @@ def test_fast_cdr_writers_equal_the_generic_encoder():
                          "covariance": [0.0] * 36},
                 "twist": {"twist": {"linear": cdr.point(lin), "angular": cdr.point(ang)}, "covariance": [0.0] * 36}})
             assert deserialize_message(data, Odometry).child_frame_id == child
+
+
+def test_fast_cdr_readers_read_what_rclpy_and_other_publishers_write():
+    """The nodes subscribe raw and decode with nodes/cdr.py: the values equal
+    rclpy's own serialization of the messages (any frame length, a non-empty
+    Float64MultiArray layout from a foreign publisher, big-endian CDR), and
+    truncated or foreign bytes are a CdrError, never a wrong value."""
+    import struct
+
+    from geometry_msgs.msg import Pose, PoseArray
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+    from cycle_sim.nodes import cdr
+
+    for frame in ("", "o", "odom", "a_longer_frame"):
+        js = JointState()
+        js.header.stamp.sec, js.header.stamp.nanosec, js.header.frame_id = 7, 123, frame
+        js.name = ["steer_torque", "drive_torque", "x"][:len(frame) % 3 + 1]
+        js.effort = [0.5 * (i + 1) for i in range(len(js.name))]
+        js.position = [1.0] * (len(frame) % 2)
+        t_ns, fr, names, pos, vel, eff = cdr.decode_joint_state(serialize_message(js))
+        assert (t_ns, fr, names) == (7_000_000_123, frame, list(js.name))
+        assert eff.tolist() == list(js.effort) and pos.tolist() == list(js.position) and vel.size == 0
+        pa = PoseArray()
+        pa.header.frame_id = frame
+        for k in range(2):
+            p = Pose()
+            p.position.x, p.position.z, p.orientation.z, p.orientation.w = 1.5 + k, -0.25 * k, 0.1, 0.99
+            pa.poses.append(p)
+        t_ns, fr, arr = cdr.decode_pose_array(serialize_message(pa))
+        assert fr == frame and arr.shape == (2, 7)
+        assert arr[:, 0].tolist() == [1.5, 2.5] and arr[:, 2].tolist() == [0.0, -0.25] and arr[1, 6] == 0.99
+    m = Float64MultiArray()
+    m.layout.dim = [MultiArrayDimension(label="rows", size=3, stride=3)]
+    m.layout.data_offset = 2
+    m.data = [1.0, -2.0, 3.5]
+    assert cdr.decode_float64_array(serialize_message(m)).tolist() == [1.0, -2.0, 3.5]
+    big = (b"\x00\x00\x00\x00" + struct.pack(">III", 0, 0, 2) + b"\0" * 4     # pad to 8 (from the header end)
+           + struct.pack(">2d", 4.0, 5.0))
+    assert cdr.decode_float64_array(big).tolist() == [4.0, 5.0]
+    good = serialize_message(m)
+    for bad in (b"", b"\x00\x01", good[:-3], b"\x00\x07\x00\x00" + good[4:], b"\x00\x01\x00\x00" + b"\xff" * 12):
+        with pytest.raises(cdr.CdrError):
+            cdr.decode_float64_array(bad)
+    with pytest.raises(cdr.CdrError):
+        cdr.decode_joint_state(serialize_message(js)[:30])

@@ -64,7 +64,7 @@ from .codegen.tracer import Trace, TracingError, as_outputs
 CFLAGS = ["-shared", "-fPIC", "-fno-math-errno"]
 # per part: the RK4 kernel at -O2; the output vector and the complex-step twin
 # (used once per linearisation) at -O1, which compiles several times faster
-PART_FLAGS = {"rhs": ["-O2"], "outs": ["-O1"], "cs": ["-O1", "-fcx-limited-range"]}
+PART_FLAGS = {"rhs": ["-O2"], "outs": ["-O1"], "poses": ["-O1"], "cs": ["-O1", "-fcx-limited-range"]}
 _MODEL_DIR = Path(__file__).resolve().parent
 
 
@@ -191,8 +191,23 @@ def trace_model(model, outputs=True):
     return g, xdot, names, outs
 
 
+def trace_poses(model):
+    """(graph, names, output list) of ``poses.pose_vector`` (body poses and
+    velocities, contact frames, full speeds: what a publisher needs)."""
+    from .poses import pose_vector, pose_vector_names
+
+    with Trace() as g:
+        x = g.input_array("x", model.n_states)
+        u = g.input_array("u", len(model.inputs))
+        outs = as_outputs([np.array(pose_vector(model, x, u), dtype=object)])
+    return g, pose_vector_names(model), outs
+
+
 def generate_source(model, part="rhs"):
     """(C source of one part, output names, graph size)."""
+    if part == "poses":
+        g, names, outs = trace_poses(model)
+        return emit_c.emit_part(part, g, model.n_states, len(model.inputs), [], outs), names, len(g.nodes)
     g, xdot, names, outs = trace_model(model, outputs=(part == "outs"))
     return emit_c.emit_part(part, g, model.n_states, len(model.inputs), xdot, outs), names, len(g.nodes)
 
@@ -397,7 +412,7 @@ class CompiledRHS:
         self._px, self._pu, self._pf = (a.ctypes.data for a in (self._x, self._u, self._f))
         self._pdone = self._done.ctypes.data
         self.output_names = None
-        self._rhs = self._rk4 = self._outs = self._jac = None
+        self._rhs = self._rk4 = self._outs = self._jac = self._poses = None
 
     def _part(self, part, rebuild=False):
         if part in self._libs:
@@ -420,6 +435,12 @@ class CompiledRHS:
             self.output_names = list(meta["outputs"])
             self._y = np.zeros(max(len(self.output_names), 1))
             self._py = self._y.ctypes.data
+        elif part == "poses":
+            lib.poses.argtypes = [vp, vp, dbl, vp]
+            lib.poses.restype = ci
+            self._poses = lib.poses
+            self._p = np.zeros(max(len(meta["outputs"]), 1))
+            self._pp = self._p.ctypes.data
         else:
             lib.jac_cs.argtypes = [vp, vp, dbl, dbl, ci, vp]
             lib.jac_cs.restype = ci
@@ -446,6 +467,14 @@ class CompiledRHS:
         self._set(x, inputs)
         self._outs(self._px, self._pu, float(t), self._py)
         return dict(zip(self.output_names, self._y.tolist()))
+
+    def poses(self, x, inputs=None):
+        """``poses.pose_vector`` at (x, inputs) (a new array)."""
+        if self._poses is None:
+            self._part("poses")
+        self._set(x, inputs)
+        self._poses(self._px, self._pu, 0.0, self._pp)
+        return self._p.copy()
 
     def outputs_batch(self, times, states, inputs=None):
         """(output names, array (len(times), n_outputs)) at many states with
@@ -641,7 +670,7 @@ def main(argv=None):
     return status
 
 
-PARTS_ALL = ("rhs", "outs", "cs")
+PARTS_ALL = ("rhs", "outs", "poses", "cs")
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -158,3 +158,139 @@ def odometry_bytes(t_ns: int, frame_id: str, child_frame_id: str, position, orie
     w.f64s([float(v) for v in (*linear, *angular)], count=False)
     w.f64s([float(v) for v in (twist_covariance if twist_covariance is not None else [0.0] * 36)], count=False)
     return w.bytes()
+
+
+# ---------------------------------------------------------------------- fast decoding
+# The messages the nodes take per exchange, read from the raw bytes of a
+# ``raw=True`` subscription (rclpy's conversion to Python message objects
+# costs tens of microseconds per message).  Either byte order; alignment
+# counted from the end of the encapsulation header, as the encoder above.
+
+
+class CdrError(ValueError):
+    """Bytes that are not a valid CDR encoding of the expected message."""
+
+
+class _Reader:
+    __slots__ = ("buf", "pos", "end")
+
+    def __init__(self, data: bytes, type_name: str) -> None:
+        if len(data) < 4 or data[0] != 0 or data[1] not in (0, 1):
+            raise CdrError(f"{type_name}: not a plain CDR payload (encapsulation header {bytes(data[:4])!r})")
+        self.buf = data
+        self.pos = 4
+        self.end = "<" if data[1] == 1 else ">"
+
+    def align(self, n: int) -> None:
+        self.pos += -(self.pos - 4) % n
+
+    def u32(self) -> int:
+        self.align(4)
+        (v,) = struct.unpack_from(self.end + "I", self.buf, self.pos)
+        self.pos += 4
+        return v
+
+    def stamp(self) -> int:
+        self.align(4)
+        sec, nsec = struct.unpack_from(self.end + "iI", self.buf, self.pos)
+        self.pos += 8
+        return sec * 1_000_000_000 + nsec
+
+    def string(self) -> str:
+        n = self.u32()
+        if n == 0 or self.pos + n > len(self.buf):
+            raise CdrError("string length out of range")
+        s = self.buf[self.pos:self.pos + n - 1].decode("utf-8")
+        self.pos += n
+        return s
+
+    def f64s(self, n: int = -1):
+        import numpy as np
+
+        if n < 0:
+            n = self.u32()
+        if n == 0:
+            return np.zeros(0)
+        self.align(8)
+        if self.pos + 8 * n > len(self.buf):
+            raise CdrError(f"{n} float64 values run past the end of the message")
+        arr = np.frombuffer(self.buf, dtype=self.end + "f8", count=n, offset=self.pos)
+        self.pos += 8 * n
+        return arr.astype(float)
+
+
+def _decoding(type_name: str, fn: Callable[[_Reader], Any], data: bytes) -> Any:
+    try:
+        return fn(_Reader(data, type_name))
+    except CdrError:
+        raise
+    except (struct.error, UnicodeDecodeError, ValueError, IndexError) as err:
+        raise CdrError(f"{type_name}: malformed message ({err})") from None
+
+
+def decode_float64_array(data: bytes):
+    """std_msgs/Float64MultiArray -> its data (numpy); the layout is skipped."""
+    def read(r: _Reader):
+        for _ in range(r.u32()):          # layout.dim: label, size, stride
+            r.string()
+            r.u32()
+            r.u32()
+        r.u32()                            # layout.data_offset
+        return r.f64s()
+    return _decoding("std_msgs/msg/Float64MultiArray", read, data)
+
+
+def decode_pose_array(data: bytes):
+    """geometry_msgs/PoseArray -> (stamp ns, frame_id, array (n, 7): x y z qx qy qz qw)."""
+    def read(r: _Reader):
+        t_ns = r.stamp()
+        frame = r.string()
+        n = r.u32()
+        return t_ns, frame, r.f64s(7 * n).reshape(n, 7)
+    return _decoding("geometry_msgs/msg/PoseArray", read, data)
+
+
+def decode_joint_state(data: bytes):
+    """sensor_msgs/JointState -> (stamp ns, frame_id, names, position, velocity, effort)."""
+    def read(r: _Reader):
+        t_ns = r.stamp()
+        frame = r.string()
+        names = [r.string() for _ in range(r.u32())]
+        return (t_ns, frame, names, r.f64s(), r.f64s(), r.f64s())
+    return _decoding("sensor_msgs/msg/JointState", read, data)
+
+
+def marker_array_bytes(t_ns: int, frame_id: str, markers) -> bytes:
+    """visualization_msgs/MarkerArray from nodes/markers.py's plain tuples
+    (ns, id, type, position, orientation, scale, colour, points (k, 3));
+    action ADD, every other field empty/zero.  Equal byte for byte to the
+    generic encoder (tests/test_markers.py)."""
+    w = _Writer()
+    w.u32(len(markers))
+    for ns, mid, mtype, pos, quat, scale, colour, points in markers:
+        w.header(t_ns, frame_id)
+        w.string(ns)
+        w.align(4)
+        w.buf += struct.pack("<iii", int(mid), int(mtype), 0)
+        w.f64s([float(v) for v in (*pos, *quat, *scale)], count=False)
+        w.align(4)
+        w.buf += struct.pack("<4f", *(float(c) for c in colour))
+        w.buf += struct.pack("<iI", 0, 0)              # lifetime
+        w.buf += b"\0"                                 # frame_locked
+        pts = [float(v) for row in points for v in row]
+        w.u32(len(pts) // 3)
+        if pts:
+            w.align(8)
+            w.buf += struct.pack(f"<{len(pts)}d", *pts)
+        w.u32(0)                                       # colors
+        w.string("")                                   # texture_resource
+        w.header(0, "")                                # texture: header, format, data
+        w.string("")
+        w.u32(0)
+        w.u32(0)                                       # uv_coordinates
+        w.string("")                                   # text
+        w.string("")                                   # mesh_resource
+        w.string("")                                   # mesh_file: filename, data
+        w.u32(0)
+        w.buf += b"\0"                                 # mesh_use_embedded_materials
+    return w.bytes()

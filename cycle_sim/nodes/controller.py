@@ -50,12 +50,13 @@ class ControllerNode(Node):
         self.controller = Controller(spec)
         self.names: Optional[List[str]] = None
         self.initial: Optional[Dict[str, float]] = None if self.use_model else {}
-        self._pending: Optional[Float64MultiArray] = None
+        self._pending: Optional[bytes] = None
         self.answered = 0
         self._pub = self.create_publisher(JointState, CMD_TOPIC, STREAM_QOS)
         self._subs = [  # not self._subscriptions: rclpy's Node uses that name
             self.create_subscription(String, STATE_NAMES_TOPIC, self._on_names, LATCHED_QOS),
-            self.create_subscription(Float64MultiArray, STATE_TOPIC, self._on_state, STREAM_QOS),
+            # raw: decoded by cdr.py (rclpy's message conversion is the slow part at 1 kHz)
+            self.create_subscription(Float64MultiArray, STATE_TOPIC, self._on_state, STREAM_QOS, raw=True),
         ]
         if self.use_model:
             self._subs.append(self.create_subscription(String, MODEL_TOPIC, self._on_model, LATCHED_QOS))
@@ -95,16 +96,20 @@ class ControllerNode(Node):
         self.controller.build()
         self._flush()
 
-    def _on_state(self, msg: Float64MultiArray) -> None:
-        self._pending = msg
+    def _on_state(self, data: bytes) -> None:
+        self._pending = data
         self._flush()
 
     def _flush(self) -> None:
-        msg = self._pending
-        if msg is None or self.names is None or self.initial is None:
+        raw = self._pending
+        if raw is None or self.names is None or self.initial is None:
             return
         self._pending = None
-        data = msg.data
+        try:
+            data = cdr.decode_float64_array(raw).tolist()
+        except cdr.CdrError as err:
+            self.get_logger().error(f"{STATE_TOPIC}: {err}; ignored")
+            return
         if len(data) != len(self.names):
             self.get_logger().error(f"{STATE_TOPIC}: {len(data)} values for {len(self.names)} names")
             return

@@ -33,7 +33,9 @@ realtime_factor, lockstep_timeout_s, start_timeout_s, settle_s,
 wait_for_cmd, wait_for_road, expect_recorder (wait until a recorder has
 subscribed to every topic before the first exchange), start_paused,
 paused_clock_hz, diagnostics_period_s (sim time), markers_period_s (sim time
-between /cycle/markers, visualization_msgs/MarkerArray; 0 = none), odom_frame,
+between /cycle/markers, visualization_msgs/MarkerArray; 0 = none),
+odometry_period_s (sim time between /cycle/odom + /cycle/joint_states, at
+least every exchange; default 0.01 = every exchange at 100 Hz), odom_frame,
 base_frame.
 Exit code: 0 run complete (or stopped by SIGINT/SIGTERM), 1 aborted
 (missing peer, timeout, numerical failure), 2 bad parameters.
@@ -65,7 +67,7 @@ from visualization_msgs.msg import MarkerArray
 from cycle_sim.errors import ConfigError, CycleSimError
 from cycle_sim.nodes import cdr, frames
 from cycle_sim.nodes.common import (CLOCK_QOS, EXIT_ABORTED, EXIT_OK, LATCHED_QOS, STREAM_QOS, declare_all,
-                                    key_values, run_node_main, stamp_ns)
+                                    key_values, run_node_main)
 from cycle_sim.simulator import (ERROR, OK, WARN, InitialCondition, LockstepGate, Simulator, Status,
                                  balance_status, build_model, initial_state, pin_rhs_path, tyre_statuses)
 
@@ -111,6 +113,7 @@ DEFAULTS: Dict[str, Any] = {
     "paused_clock_hz": 10.0,
     "diagnostics_period_s": 0.1,
     "markers_period_s": 0.05,
+    "odometry_period_s": 0.01,
     "odom_frame": "odom",
     "base_frame": "base_link",
 }
@@ -143,7 +146,7 @@ class DynamicsNode(Node):
         if p["mode"] not in MODES:
             raise ConfigError(f"dynamics parameter mode={p['mode']!r}: expected one of {', '.join(MODES)}")
         for key in ("duration", "lockstep_timeout_s", "start_timeout_s", "settle_s", "paused_clock_hz",
-                    "diagnostics_period_s", "markers_period_s"):
+                    "diagnostics_period_s", "markers_period_s", "odometry_period_s"):
             if not math.isfinite(p[key]) or p[key] < 0:
                 raise ConfigError(f"dynamics parameter {key}={p[key]}: expected a number >= 0")
         if not (math.isfinite(p["realtime_factor"]) and p["realtime_factor"] > 0):
@@ -182,6 +185,9 @@ class DynamicsNode(Node):
         self._last_diag_k: Optional[int] = None
         self._markers_every = (max(1, int(round(p["markers_period_s"] * 1e9 / self.sim.exchange_ns)))
                                if p["markers_period_s"] > 0 else 0)
+        # /cycle/odom and /cycle/joint_states are for viewers: at most every
+        # odometry_period_s of sim time (the analysis reads /cycle/state)
+        self._odometry_every = max(1, int(round(p["odometry_period_s"] * 1e9 / self.sim.exchange_ns)))
         self._rest_status: Optional[Status] = balance_status(self.model, x0, u0, "initial condition")
         self._wall_start: Optional[float] = None
         self._wall_end: Optional[float] = None
@@ -205,8 +211,9 @@ class DynamicsNode(Node):
             "markers": pub(MarkerArray, TOPICS["markers"], STREAM_QOS),
         }
         self._subs = [  # never self._subscriptions: rclpy's Node uses that name
-            self.create_subscription(JointState, TOPICS["cmd"], self._on_cmd, STREAM_QOS),
-            self.create_subscription(PoseArray, TOPICS["road"], self._on_road, STREAM_QOS),
+            # raw: decoded by cdr.py (rclpy's message conversion is the slow part at 1 kHz)
+            self.create_subscription(JointState, TOPICS["cmd"], self._on_cmd, STREAM_QOS, raw=True),
+            self.create_subscription(PoseArray, TOPICS["road"], self._on_road, STREAM_QOS, raw=True),
         ]
         self._srvs = [self.create_service(Trigger, "~/" + name, cb) for name, cb in
                       (("pause", self._srv_pause), ("resume", self._srv_resume), ("step", self._srv_step),
@@ -262,20 +269,28 @@ class DynamicsNode(Node):
         self.published[key] += 1
 
     # ------------------------------------------------------------------ inputs
-    def _on_cmd(self, msg: JointState) -> None:
-        if len(msg.name) != len(msg.effort):
-            self.get_logger().error(f"{TOPICS['cmd']}: {len(msg.name)} names but {len(msg.effort)} efforts; ignored")
+    def _on_cmd(self, data: bytes) -> None:
+        try:
+            t_ns, _, names, _, _, effort = cdr.decode_joint_state(data)
+        except cdr.CdrError as err:
+            self.get_logger().error(f"{TOPICS['cmd']}: {err}; ignored")
             return
-        cmd = dict(zip(msg.name, msg.effort))
-        self._offer("cmd", stamp_ns(msg.header.stamp), cmd)
+        if len(names) != len(effort):
+            self.get_logger().error(f"{TOPICS['cmd']}: {len(names)} names but {len(effort)} efforts; ignored")
+            return
+        self._offer("cmd", t_ns, dict(zip(names, effort.tolist())))
 
-    def _on_road(self, msg: PoseArray) -> None:
-        heights = [p.position.z for p in msg.poses]
-        if len(heights) != len(self.model.wheels):
-            self.get_logger().error(f"{TOPICS['road']}: {len(heights)} poses for {len(self.model.wheels)} wheels; "
+    def _on_road(self, data: bytes) -> None:
+        try:
+            t_ns, _, poses = cdr.decode_pose_array(data)
+        except cdr.CdrError as err:
+            self.get_logger().error(f"{TOPICS['road']}: {err}; ignored")
+            return
+        if len(poses) != len(self.model.wheels):
+            self.get_logger().error(f"{TOPICS['road']}: {len(poses)} poses for {len(self.model.wheels)} wheels; "
                                     "ignored")
             return
-        self._offer("road", stamp_ns(msg.header.stamp), heights)
+        self._offer("road", t_ns, poses[:, 2].tolist())
 
     def _offer(self, kind: str, t_ns: int, payload: Any) -> None:
         self.latest[kind] = payload
@@ -319,9 +334,10 @@ class DynamicsNode(Node):
             return
         t_ns = sim.t_ns
         self._publish("outputs", cdr.float64_array_bytes(self.view.outputs(sim.t, u, ev.outputs)))
-        self._publish_odometry(ev, t_ns)
-        names, pos, vel = self.view.joints(sim.x, ev.u)
-        self._publish("joint_states", cdr.joint_state_bytes(t_ns, "", names, pos, vel))
+        if sim.k % self._odometry_every == 0:
+            self._publish_odometry(ev, t_ns)
+            names, pos, vel = self.view.joints(sim.x, ev.u)
+            self._publish("joint_states", cdr.joint_state_bytes(t_ns, "", names, pos, vel))
         self._diagnostics(ev.outputs, t_ns)
         if self._markers_every and sim.k % self._markers_every == 0:
             self._publish_markers(ev, t_ns)
@@ -345,14 +361,10 @@ class DynamicsNode(Node):
 
     def _publish_markers(self, ev: Any, t_ns: int) -> None:
         """The 3D view (nodes/markers.py) of the machine at x_k with its tyre forces."""
-        from builtin_interfaces.msg import Time
+        from cycle_sim.nodes.markers import marker_list
 
-        from cycle_sim.nodes.markers import marker_array
-
-        stamp = Time(sec=int(t_ns // 1_000_000_000), nanosec=int(t_ns % 1_000_000_000))
-        arr = marker_array(self.model, self.sim.x, stamp, self.params["odom_frame"],
-                           {k: float(np.real(v)) for k, v in ev.outputs.items()})
-        self._publish("markers", cdr.to_plain(arr))
+        markers = marker_list(self.model, self.sim.x, {k: float(np.real(v)) for k, v in ev.outputs.items()})
+        self._publish("markers", cdr.marker_array_bytes(t_ns, self.params["odom_frame"], markers))
 
     def _publish_odometry(self, ev: Any, t_ns: int) -> None:
         o = self.view.odometry(ev)

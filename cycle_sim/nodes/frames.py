@@ -25,6 +25,7 @@ Pure numpy: no rclpy import, so the analysis layer and the tests use it too.
 """
 from __future__ import annotations
 
+import math
 from typing import Any, Dict, List, Mapping, Sequence, Tuple
 
 import numpy as np
@@ -53,25 +54,24 @@ def rotation(R_sae) -> np.ndarray:
 
 def quaternion(R) -> Tuple[float, float, float, float]:
     """(x, y, z, w) of a rotation matrix, w >= 0 (Shepperd's method, stable)."""
-    R = np.asarray(R, dtype=float)
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(R, dtype=float).tolist()
+    tr = r00 + r11 + r22
     if tr > 0:
-        s = 2.0 * np.sqrt(1.0 + tr)
-        w, x, y, z = 0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        w, x, y, z = (R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        w, x, y, z = (R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s
+        s = 2.0 * math.sqrt(1.0 + tr)
+        w, x, y, z = 0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s
+    elif r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        w, x, y, z = (r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s
+    elif r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        w, x, y, z = (r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s
     else:
-        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        w, x, y, z = (R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s
-    q = np.array([x, y, z, w])
-    q /= np.linalg.norm(q)
-    if q[3] < 0:
-        q = -q
-    return float(q[0]), float(q[1]), float(q[2]), float(q[3])
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        w, x, y, z = (r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    if w < 0:
+        norm = -norm
+    return x / norm, y / norm, z / norm, w / norm
 
 
 def matrix_from_quaternion(x, y, z, w) -> np.ndarray:
@@ -84,15 +84,15 @@ def matrix_from_quaternion(x, y, z, w) -> np.ndarray:
 
 def quaternion_z_to(normal) -> Tuple[float, float, float, float]:
     """Quaternion of the smallest rotation taking +z to the unit vector ``normal`` (REP-103)."""
-    n = np.asarray(normal, dtype=float)
-    n = n / np.linalg.norm(n)
+    nx, ny, nz = (float(v) for v in normal)       # scalar math: called per wheel per exchange
+    norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+    nx, ny, nz = nx / norm, ny / norm, nz / norm
     # half-way vector h between z and n: q = (z x h, z . h)
-    h = n + np.array([0.0, 0.0, 1.0])
-    norm = np.linalg.norm(h)
-    if norm < 1e-12:   # n = -z: any half turn about a horizontal axis
+    hx, hy, hz = nx, ny, nz + 1.0
+    hn = math.sqrt(hx * hx + hy * hy + hz * hz)
+    if hn < 1e-12:   # n = -z: any half turn about a horizontal axis
         return 1.0, 0.0, 0.0, 0.0
-    h = h / norm
-    return float(-h[1]), float(h[0]), 0.0, float(h[2])
+    return -hy / hn, hx / hn, 0.0, hz / hn
 
 
 def axis_sign(axis_sae) -> float:
@@ -271,11 +271,9 @@ class TopicView:
         return float(data[0]), self._ssign * np.asarray(data[1:], dtype=float)
 
     def outputs(self, t: float, inputs, outputs: Mapping[str, Any]) -> List[float]:
-        vals = dict(zip(self.model.inputs, np.asarray(inputs, dtype=float)))
-        for k, v in (outputs or {}).items():
-            if k not in vals or k not in self.model.inputs:
-                vals[k] = v
-        arr = np.array([float(np.real(vals.get(k, np.nan))) for k in self.output_keys])
+        vals = dict(outputs or {})
+        vals.update(zip(self.model.inputs, np.asarray(inputs, dtype=float).tolist()))   # inputs win
+        arr = np.real(np.array([vals.get(k, np.nan) for k in self.output_keys]))
         return [float(t)] + (self._osign * arr).tolist()
 
     def inputs_to_model(self, commands: Mapping[str, float]) -> Dict[str, float]:
@@ -297,7 +295,9 @@ class TopicView:
         wheel's heading, y to its left, z the road normal up."""
         poses = []
         for g in geometry:
-            R = np.column_stack([C @ g["long"], -(C @ g["lat"]), -(C @ g["normal"])])
+            # columns C long, -C lat, -C normal, with C = diag(1, -1, -1)
+            R = np.column_stack([g["long"], g["lat"], g["normal"]]) * [[1.0, -1.0, -1.0], [-1.0, 1.0, 1.0],
+                                                                    [-1.0, 1.0, 1.0]]
             poses.append((C @ g["point"], quaternion(R)))
         return poses
 

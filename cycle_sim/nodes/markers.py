@@ -15,72 +15,65 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from cycle_sim.model.wireframe import wireframe
-from cycle_sim.nodes import frames
 
 FORCE_SCALE_M_PER_N = 1.0 / 4000.0      # arrow length per newton of tyre force
 
 
-def _point(p):
-    v = frames.vector(p)
-    return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+# One marker as plain data: (ns, id, type, position, orientation (x, y, z, w),
+# scale, colour (r, g, b, a), points (k, 3)); REP-103, metres.
+ARROW, CUBE, SPHERE, CYLINDER, LINE_STRIP, LINE_LIST = 0, 1, 2, 3, 4, 5
+_NO_POINTS = np.zeros((0, 3))
+_IDENTITY = (0.0, 0.0, 0.0, 1.0)
 
 
-def _colour(r, g, b, a=1.0):
-    return ColorRGBA(r=float(r), g=float(g), b=float(b), a=float(a))
+def _rep(points):
+    """(k, 3) model points -> REP-103 (y, z flipped)."""
+    return np.asarray(points, dtype=float).reshape(-1, 3) * [1.0, -1.0, -1.0]
 
 
-def _marker(ns, mid, mtype, stamp, frame_id):
-    m = Marker()
-    m.header.stamp = stamp
-    m.header.frame_id = frame_id
-    m.ns, m.id, m.type, m.action = ns, mid, mtype, Marker.ADD
-    m.pose.orientation.w = 1.0
-    return m
-
-
-def marker_array(model, x, stamp, frame_id="odom", outputs=None):
-    """MarkerArray of the machine at state x (outputs: tyre forces if given)."""
+def marker_list(model, x, outputs=None):
+    """The markers of the machine at state x as plain tuples (see above);
+    ``outputs``: tyre forces drawn if given."""
     wf = wireframe(model, x)
-    arr = MarkerArray()
-    lines = _marker("frame", 0, Marker.LINE_LIST, stamp, frame_id)
-    lines.scale.x = 0.03
-    lines.color = _colour(0.15, 0.15, 0.15)
-    for _, a, b in wf.segments:
-        lines.points += [_point(a), _point(b)]
-    arr.markers.append(lines)
+    out = []
+    seg = [p for _, a, b in wf.segments for p in (a, b)]
+    out.append(("frame", 0, LINE_LIST, (0.0, 0.0, 0.0), _IDENTITY, (0.03, 0.0, 0.0), (0.15, 0.15, 0.15, 1.0),
+                _rep(seg) if seg else _NO_POINTS))
     for i, (name, _, _, _, circle) in enumerate(wf.wheels):
-        m = _marker("wheels", i, Marker.LINE_STRIP, stamp, frame_id)
-        m.scale.x = 0.04
-        m.color = _colour(0.1, 0.3, 0.8)
-        m.points = [_point(p) for p in circle]
-        arr.markers.append(m)
+        out.append(("wheels", i, LINE_STRIP, (0.0, 0.0, 0.0), _IDENTITY, (0.04, 0.0, 0.0), (0.1, 0.3, 0.8, 1.0),
+                    _rep(circle)))
     for i, (name, com, mass) in enumerate(wf.masses):
-        m = _marker("mass_centres", i, Marker.SPHERE, stamp, frame_id)
         d = 0.05 + 0.1 * (mass / 200.0) ** (1 / 3)
-        m.scale = Vector3(x=d, y=d, z=d)
-        m.color = _colour(1.0, 0.55, 0.0, 0.9)
-        m.pose.position = _point(com)
-        arr.markers.append(m)
+        out.append(("mass_centres", i, SPHERE, tuple(_rep(com)[0]), _IDENTITY, (d, d, d), (1.0, 0.55, 0.0, 0.9),
+                    _NO_POINTS))
     for i, (name, p) in enumerate(wf.contacts):
-        m = _marker("contact_patches", i, Marker.CYLINDER, stamp, frame_id)
-        m.scale = Vector3(x=0.12, y=0.06, z=0.005)
-        m.color = _colour(0.8, 0.1, 0.1, 0.8)
-        m.pose.position = _point(p)
-        arr.markers.append(m)
+        out.append(("contact_patches", i, CYLINDER, tuple(_rep(p)[0]), _IDENTITY, (0.12, 0.06, 0.005),
+                    (0.8, 0.1, 0.1, 0.8), _NO_POINTS))
         if outputs is not None:
             force = np.array([outputs.get(f"{name}_Fx_N", 0.0), outputs.get(f"{name}_Fy_N", 0.0),
                               -outputs.get(f"{name}_Fz_N", 0.0)], dtype=float)   # SAE: the load acts up (-z)
             if np.any(force):
-                a = _marker("tyre_forces", i, Marker.ARROW, stamp, frame_id)
-                a.scale = Vector3(x=0.02, y=0.04, z=0.06)
-                a.color = _colour(0.0, 0.6, 0.0)
-                a.points = [_point(p), _point(np.asarray(p) + FORCE_SCALE_M_PER_N * force)]
-                arr.markers.append(a)
-    centre = wf.all_points().mean(axis=0) if len(wf.all_points()) else np.zeros(3)
-    road = _marker("road", 0, Marker.CUBE, stamp, frame_id)
-    c = frames.vector(centre)
-    road.pose.position = Point(x=float(c[0]), y=float(c[1]), z=-0.005)
-    road.scale = Vector3(x=6.0, y=4.0, z=0.01)
-    road.color = _colour(0.6, 0.6, 0.6, 0.5)
-    arr.markers.append(road)
+                out.append(("tyre_forces", i, ARROW, (0.0, 0.0, 0.0), _IDENTITY, (0.02, 0.04, 0.06),
+                            (0.0, 0.6, 0.0, 1.0), _rep([p, np.asarray(p) + FORCE_SCALE_M_PER_N * force])))
+    pts = wf.all_points()
+    centre = _rep(pts.mean(axis=0))[0] if len(pts) else np.zeros(3)
+    out.append(("road", 0, CUBE, (float(centre[0]), float(centre[1]), -0.005), _IDENTITY, (6.0, 4.0, 0.01),
+                (0.6, 0.6, 0.6, 0.5), _NO_POINTS))
+    return out
+
+
+def marker_array(model, x, stamp, frame_id="odom", outputs=None):
+    """MarkerArray (rclpy message) of the machine at state x (outputs: tyre forces if given)."""
+    arr = MarkerArray()
+    for ns, mid, mtype, pos, quat, scale, colour, points in marker_list(model, x, outputs):
+        m = Marker()
+        m.header.stamp = stamp
+        m.header.frame_id = frame_id
+        m.ns, m.id, m.type, m.action = ns, mid, mtype, Marker.ADD
+        m.pose.position = Point(x=float(pos[0]), y=float(pos[1]), z=float(pos[2]))
+        m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = (float(q) for q in quat)
+        m.scale = Vector3(x=float(scale[0]), y=float(scale[1]), z=float(scale[2]))
+        m.color = ColorRGBA(r=float(colour[0]), g=float(colour[1]), b=float(colour[2]), a=float(colour[3]))
+        m.points = [Point(x=float(a), y=float(b), z=float(c)) for a, b, c in np.asarray(points).tolist()]
+        arr.markers.append(m)
     return arr

@@ -27,7 +27,7 @@ from rclpy.node import Node
 
 from cycle_sim.errors import CycleSimError
 from cycle_sim.nodes import cdr, frames
-from cycle_sim.nodes.common import STREAM_QOS, coerce, declare_all, run_node_main, spin_until_stopped, stamp_ns
+from cycle_sim.nodes.common import STREAM_QOS, coerce, declare_all, run_node_main, spin_until_stopped
 from cycle_sim.road import ROAD_DEFAULTS, RoadSurface, make_profile, road_spec
 
 CONTACTS_TOPIC = "/cycle/contact_points"
@@ -42,7 +42,8 @@ class RoadNode(Node):
         self.surface = RoadSurface(make_profile(self.spec), self.spec["coordinate"])
         self.answered = 0
         self._pub = self.create_publisher(PoseArray, SURFACE_TOPIC, STREAM_QOS)
-        self._sub = self.create_subscription(PoseArray, CONTACTS_TOPIC, self._on_contacts, STREAM_QOS)
+        # raw: decoded by cdr.py (rclpy's message conversion is the slow part at 1 kHz)
+        self._sub = self.create_subscription(PoseArray, CONTACTS_TOPIC, self._on_contacts, STREAM_QOS, raw=True)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(f"road: {self.describe()}")
 
@@ -71,16 +72,21 @@ class RoadNode(Node):
         self.get_logger().info(f"road changed: {self.describe()}")
         return SetParametersResult(successful=True)
 
-    def _on_contacts(self, msg: PoseArray) -> None:
-        n = len(msg.poses)
-        points = np.array([[p.position.x, p.position.y, p.position.z] for p in msg.poses]).reshape(n, 3)
-        heading = np.array([frames.matrix_from_quaternion(p.orientation.x, p.orientation.y, p.orientation.z,
-                                                          p.orientation.w)[:, 0] for p in msg.poses]
-                           ).reshape(n, 3)
-        heights, normals = self.surface.query(points, heading, stamp_ns(msg.header.stamp))
-        poses = [((points[i, 0], points[i, 1], heights[i]), frames.quaternion_z_to(normals[i])) for i in range(n)]
+    def _on_contacts(self, data: bytes) -> None:
+        try:
+            t_ns, frame_id, p = cdr.decode_pose_array(data)
+        except cdr.CdrError as err:
+            self.get_logger().error(f"{CONTACTS_TOPIC}: {err}; ignored")
+            return
+        points = p[:, :3]
+        qx, qy, qz, qw = p[:, 3], p[:, 4], p[:, 5], p[:, 6]
+        # the contact frame's x axis (heading): first column of its rotation matrix
+        heading = np.column_stack([1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qz * qw), 2 * (qx * qz - qy * qw)])
+        heights, normals = self.surface.query(points, heading, t_ns)
+        poses = [((points[i, 0], points[i, 1], heights[i]), frames.quaternion_z_to(normals[i]))
+                 for i in range(len(points))]
         # serialized deterministically (nodes/cdr.py); the same stamp as the request
-        self._pub.publish(cdr.pose_array_bytes(stamp_ns(msg.header.stamp), msg.header.frame_id, poses))
+        self._pub.publish(cdr.pose_array_bytes(t_ns, frame_id, poses))
         self.answered += 1
 
     def summary(self) -> Dict[str, Any]:

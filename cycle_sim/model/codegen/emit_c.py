@@ -332,8 +332,8 @@ def emit_part(part, graph, n_states, n_inputs, xdot, outs):
     rk4, jac = RK4.split("/* Complex-step")
     if part == "rhs":
         body = [emit_function(graph, "rhs", xdot), rk4]
-    elif part == "outs":
-        body = [emit_function(graph, "outs", outs)]
+    elif part in ("outs", "poses"):
+        body = [emit_function(graph, part, outs)]
     elif part == "cs":
         body = [emit_function(graph, "rhs_c", xdot, complex_step=True), "/* Complex-step" + jac]
     else:

@@ -213,22 +213,47 @@ def _bal(rep):
     return {"force_N": rep.force_error_N, "moment_Nm": rep.moment_error_Nm, "power_W": abs(float(rep.power_error_W))}
 
 
-def frozen_time_modes(rec, times=None, every=None):
+#: recorded roll (rad) beyond which frozen-time modes are named by continuation
+CONTINUATION_ROLL = np.radians(2.0)
+
+
+def frozen_time_modes(rec, times=None, every=None, naming="auto", steps=8):
     """Modes of the frozen-time linearisation at recorded states (thesis 7.1),
-    tracked along the run.  Returns a RootLocus over time."""
+    tracked along the run.  Returns a RootLocus over time.
+
+    ``naming``: how each sample's modes are named.  "point": participation
+    factors of that linearisation alone; "continuation": the names of upright
+    straight running at the sample's recorded speed carried to the recorded
+    state (``continuation.continued_modes``, ``steps`` linearisations), so a
+    turn names weave, wobble and front suspension pitch as a roll sweep does;
+    "auto" (default): continuation where the recorded roll exceeds 2 deg.
+    Speed-dependent identities (two capsize roots becoming the weave) stay
+    per sample, as along a speed sweep.
+    """
+    from .continuation import continued_modes, upright_reference
     from .modes import modes, track_modes
     from .rootlocus import RootLocus
+    if naming not in ("auto", "point", "continuation"):
+        raise ValueError(f"naming {naming!r}: expected auto, point or continuation")
     if times is None:
         step = every or max(rec.duration / 20, 1e-9)
         times = np.arange(rec.times[0], rec.times[-1] + 1e-9, step)
     idx = [rec.index_at(t) for t in times]
+    roll = rec.state("roll") if "roll" in rec.model.state_names else np.zeros(len(rec.times))
+    speed = rec.speed()
     eigs, vecs, mls = [], [], []
     for k in idx:
-        lin = rec.linearise(k)
+        if naming == "continuation" or (naming == "auto" and abs(roll[k]) > CONTINUATION_ROLL):
+            x_ref, u_ref = upright_reference(rec.model, speed[k])
+            lin, ml = continued_modes(rec.model, rec.states[k], rec.inputs[k], x_ref, u_ref, steps=steps,
+                                      t=float(rec.times[k]))
+        else:
+            lin = rec.linearise(k)
+            ml = modes(lin)
         lam, vec = np.linalg.eig(lin.A)
         eigs.append(lam)
         vecs.append(vec)
-        mls.append(modes(lin))
+        mls.append(ml)
     tracks = track_modes(eigs, vecs)
     names = []
     for j in range(tracks.shape[1]):

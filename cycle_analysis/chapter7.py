@@ -106,20 +106,26 @@ def check_limits(model, x, inputs, power_limit_W=POWER_LIMIT_W):
 
 def frozen_time_locus(machine, speeds, acceleration=0.0, brake_split=None, incline=0.0, overrides=None,
                       edits=None, power_limit_W=POWER_LIMIT_W):
-    """Frozen-time modes at quasi-steady states over ``speeds``."""
-    if acceleration < 0 and brake_split is None:
-        brake_split = 0.9
-    if incline < 0 and brake_split is None:
+    """Frozen-time modes at quasi-steady states over ``speeds``.
+
+    ``acceleration``: one value (m/s^2), or one per speed (e.g. the
+    acceleration a recorded run had at each speed)."""
+    acc = np.broadcast_to(np.asarray(acceleration, float), np.shape(speeds)) if np.ndim(acceleration) else None
+    if (np.min(acceleration) < 0 or incline < 0) and brake_split is None:
         brake_split = 0.9
     eigs, vecs, mode_lists, points = [], [], [], []
     name = str(machine)
-    for v in speeds:
+    for i, v in enumerate(speeds):
         v = float(v)
+        if acc is not None:
+            acceleration_v = float(acc[i])
+        else:
+            acceleration_v = acceleration
         model = model_at_speed(machine, v, overrides=overrides, edits=edits, incline=incline)
         level = model_at_speed(machine, v, overrides=overrides, edits=edits)
         g = operating_state(level, v)
         try:
-            tr = trim(model, v, 0.0, x_guess=g[0], inputs_guess=g[1], acceleration=acceleration, brake_split=brake_split)
+            tr = trim(model, v, 0.0, x_guess=g[0], inputs_guess=g[1], acceleration=acceleration_v, brake_split=brake_split)
         except CycleSimError as err:
             points.append(QuasiSteadyPoint(v, np.nan, np.nan, {}, {}, [], np.nan, False, f"no trim: {err}"))
             eigs.append(None)
@@ -150,4 +156,4 @@ def frozen_time_locus(machine, speeds, acceleration=0.0, brake_split=None, incli
             target = complex(lam.real, abs(lam.imag))
             names[j][p] = min(mode_lists[p], key=lambda m: abs(m.eigenvalue - target)).name
     locus = RootLocus(name, "speed", np.asarray(speeds, float), tracks, names, mode_lists)
-    return FrozenTimeLocus(locus, points, acceleration, brake_split, incline)
+    return FrozenTimeLocus(locus, points, acceleration if acc is None else acc.tolist(), brake_split, incline)

@@ -135,12 +135,8 @@ def root_locus(machine, values, parameter="speed", speed=None, roll=0.0, overrid
     if parameter != "speed":
         # carry the names of the first point along each track, and rename the
         # modes of every point accordingly
-        for j in range(tracks.shape[1]):
-            names[j] = [names[j][0]] * len(values)
-        for p, ml in enumerate(mode_lists):
-            for m in ml:
-                j = int(np.argmin([abs(complex(t.real, abs(t.imag)) - m.eigenvalue) for t in tracks[p]]))
-                m.name = names[j][p]
+        from .continuation import carry_names
+        names = [[nm] * len(values) for nm in carry_names(tracks, list(mode_lists[0]), mode_lists)]
     locus = RootLocus(name, parameter, np.asarray(values, float), tracks, names, mode_lists,
                       speed if parameter != "speed" else None, roll if parameter != "roll" else None)
     locus._last_model, locus._last_lin = model, lin

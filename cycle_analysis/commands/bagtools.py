@@ -15,6 +15,14 @@ EX_ID = ("examples:\n  cycle-analysis identify out/straight_13 --signal steer_ra
          "Fits damped sinusoids to a recorded transient (matrix pencil) and compares them with the\n"
          "frozen-time linear modes at the start of the window.")
 EX_REP = "examples:\n  cycle-analysis report out/braking_front_90 -o out/report_braking"
+EX_MARK = ("examples:\n  cycle-analysis markers out/braking_wobble_10 --every 0.05\n"
+           "  cycle-analysis markers out/accel_2_5_from_2 --modes weave --acceleration 2.5 --json\n\n"
+           "The time markers of thesis figs 7.4 and 7.7: where the frozen-time real part of a mode,\n"
+           "followed along its track through linearisations at the recorded states, changes sign\n"
+           "(interpolated; t2 of both figures), where the recorded oscillation of the mode stops\n"
+           "growing (band-passed steer for the wobble, roll for the weave; t3 of fig. 7.7), and the\n"
+           "model's quasi-steady prediction of the crossings (chapter 7 trims) at the acceleration\n"
+           "the run had at each speed (or --acceleration A) and its recorded brake split.")
 
 
 def register(sub):
@@ -45,6 +53,50 @@ def register(sub):
     p.add_argument("-o", "--out", required=True, metavar="DIR")
     p.add_argument("--every", type=float, default=None, metavar="DT", help="seconds between frozen-time linearisations")
     p.set_defaults(func=run_report)
+    p = sub.add_parser("markers", help="stability time markers of a run (thesis figs 7.4, 7.7)", epilog=EX_MARK,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("bag", metavar="BAG")
+    p.add_argument("--modes", default="weave,wobble", help="modes to follow (comma-separated, default weave,wobble)")
+    p.add_argument("--every", type=float, default=None, metavar="DT",
+                   help="seconds between frozen-time linearisations (default: duration / 50)")
+    p.add_argument("--acceleration", type=float, default=None, metavar="A",
+                   help="constant acceleration (m/s^2) for the quasi-steady prediction (default: as recorded)")
+    p.add_argument("--speed-step", type=float, default=0.25, metavar="DV", help="speed step of the prediction (m/s)")
+    p.add_argument("--no-prediction", action="store_true", help="skip the model's quasi-steady prediction")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run_markers)
+
+
+def _positive(value, option):
+    from cycle_sim.errors import ConfigError
+    if value is not None and not (np.isfinite(value) and value > 0):
+        raise ConfigError(f"{option} {value:g}: expected a positive number of seconds")
+    return value
+
+
+def run_markers(args):
+    from cycle_analysis import markers as mk
+    from cycle_sim.errors import ConfigError
+    _positive(args.every, "--every")
+    if not (np.isfinite(args.speed_step) and args.speed_step > 0):
+        raise ConfigError(f"--speed-step {args.speed_step:g}: expected a positive speed step in m/s")
+    if args.acceleration is not None and not np.isfinite(args.acceleration):
+        raise ConfigError(f"--acceleration {args.acceleration}: expected a finite number in m/s^2")
+    names = [m.strip() for m in args.modes.split(",") if m.strip()]
+    if not names:
+        raise ConfigError("--modes: expected mode names, e.g. weave,wobble")
+    rec = bagmod.load(args.bag)
+    result = mk.markers(rec, modes=names, every=args.every, predict=not args.no_prediction,
+                        speed_step=args.speed_step, acceleration=args.acceleration)
+    if args.json:
+        print_json(result.as_dict())
+        return 0
+    missing = [n for n in names if n not in result.modes]
+    print(f"{args.bag}:")
+    print("\n".join(mk.summary_lines(result)))
+    if missing:
+        print(f"no mode named {', '.join(missing)} along the run")
+    return 0
 
 
 def run_info(args):
@@ -133,6 +185,10 @@ def run_report(args):
                     only=["weave", "wobble", "front wheel hop", "front suspension pitch"],
                     title=f"{rec.model.name}: frozen-time modes along the run")
     (out / "frozen_time_modes.json").write_text(json.dumps(loc.as_dict(), default=float))
+    from cycle_analysis import markers as mkmod
+    marks = mkmod.markers(rec, locus=loc, speed_step=0.5) if len(loc.values) > 1 else None
+    if marks is not None:
+        (out / "markers.json").write_text(json.dumps(marks.as_dict()))
     segs = bagmod.steady_segments(rec)
     (out / "trims.json").write_text(json.dumps(segments_dict(segs), default=float))
     bode_rows = []
@@ -162,9 +218,13 @@ def run_report(args):
                      f"{d['recorded_balance']['power_W']:.2g} W")
     lines += ["", "## Frozen-time modes (first and last linearisation)", "", "```",
               mode_table([m for m in loc.mode_lists[0] if m.im > 0]), "", mode_table([m for m in loc.mode_lists[-1] if m.im > 0]), "```", ""]
+    if marks is not None:
+        lines += ["## Stability changes along the run (time markers of thesis figs 7.4, 7.7)", "", "```"]
+        lines += mkmod.summary_lines(marks) + ["```", ""]
     if bode_rows:
         lines += ["## Road-forcing peaks at the first trim", ""] + [f"- {p['mode']}: {p['frequency_rad_s']:.1f} rad/s, {p['magnitude_db']:.1f} dB" for p in bode_rows]
-    lines += ["", "Files: time_histories.png/.csv, frozen_time_modes.png/.json, trims.json" + (", bode_first_trim.png/.json" if bode_rows else "")]
+    lines += ["", "Files: time_histories.png/.csv, frozen_time_modes.png/.json, trims.json" + (", markers.json" if marks else "")
+              + (", bode_first_trim.png/.json" if bode_rows else "")]
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     print(f"wrote {out}/summary.md and its plots")
     return 0

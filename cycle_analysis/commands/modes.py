@@ -29,6 +29,9 @@ def register(sub):
     p.add_argument("--speed", type=float, metavar="V", help="forward speed (m/s)")
     p.add_argument("--at", type=float, metavar="T", help="with BAG: time of the recorded state (s)")
     p.add_argument("--every", type=float, metavar="DT", help="with BAG: linearise every DT seconds along the run")
+    p.add_argument("--naming", choices=("auto", "point", "continuation"), default="auto",
+                   help="with BAG: name modes per linearisation (point) or carried from upright straight running at "
+                        "the recorded speed (continuation; auto: where the roll exceeds 2 deg)")
     p.add_argument("--roll", type=float, default=0.0, metavar="DEG", help="roll angle of a steady turn (degrees, default 0: straight running)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(func=run)
@@ -38,16 +41,27 @@ def run_bag(args):
     from cycle_analysis import bag as bagmod
     rec = bagmod.load(args.bag)
     times = [args.at] if args.at is not None else None
-    loc = bagmod.frozen_time_modes(rec, times=times, every=args.every)
+    if args.every is not None and not (np.isfinite(args.every) and args.every > 0):
+        raise ConfigError(f"--every {args.every:g}: expected a positive number of seconds")
+    loc = bagmod.frozen_time_modes(rec, times=times, every=args.every, naming=args.naming)
+    from cycle_analysis import markers as mk
+    changes = mk.markers(rec, locus=loc, predict=False) if len(loc.values) > 1 else None
     if args.json:
         print_json({"bag": args.bag, "machine": rec.model.name, "times": loc.values.tolist(),
                     "speeds": [float(rec.speed()[rec.index_at(t)]) for t in loc.values],
                     "modes": [[m.as_dict() for m in ml] for ml in loc.mode_lists],
-                    "tracks": loc.as_dict()["tracks"]})
+                    "tracks": loc.as_dict()["tracks"],
+                    "stability_changes": [c.__dict__ for c in changes.crossings] if changes else []})
         return 0
     for t, ml in zip(loc.values, loc.mode_lists):
         print(f"t = {t:.3f} s, speed {rec.speed()[rec.index_at(t)]:.3f} m/s")
         print(mode_table([m for m in ml if m.im > 0]))
+    if changes:
+        print("stability changes (frozen time, interpolated; `cycle-analysis markers` adds the model's prediction):")
+        for c in changes.crossings:
+            print(f"  {c.mode} becomes {c.becomes} at t = {c.time:.3f} s, {c.speed:.3f} m/s")
+        if not changes.crossings:
+            print("  none for " + ", ".join(changes.modes))
     return 0
 
 

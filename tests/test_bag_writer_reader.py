@@ -468,3 +468,40 @@ def test_qos_profile_parsing():
     assert legacy.durability == "transient_local" and legacy.history == "keep_last"
     with pytest.raises(BagError, match="durability 'sticky'"):
         QosProfile(durability="sticky")
+
+
+def test_fast_message_path_writes_the_same_file_as_mcap():
+    """BagWriter appends messages through writer._add_message (the recorder's hot
+    path), not mcap's add_message: same bytes, chunk indexes and statistics,
+    out-of-order log times and several chunks included."""
+    import io
+    import random
+
+    from mcap.writer import Writer
+
+    from cycle_sim.bag import writer as W
+
+    def make(fast):
+        f = io.BytesIO()
+        w = Writer(f, chunk_size=2000)
+        w.start("ros2", "test")
+        sid = w.register_schema("s", "ros2msg", b"float64 x")
+        chans = [w.register_channel(f"/t{k}", "cdr", sid) for k in range(3)]
+        r = random.Random(1)
+        for i in range(3000):
+            ch = r.choice(chans)
+            t = 1000 + 7 * i - r.randint(0, 20)
+            data = bytes(r.randint(0, 255) for _ in range(r.randint(4, 60)))
+            if fast:
+                W._add_message(w, ch, t, t + 1, data, i)
+            else:
+                w.add_message(channel_id=ch, log_time=t, publish_time=t + 1, data=data, sequence=i)
+        w.finish()
+        return f.getvalue()
+
+    from mcap.reader import make_reader
+
+    fast = make(True)
+    assert fast == make(False)
+    summary = make_reader(io.BytesIO(fast)).get_summary()
+    assert len(summary.chunk_indexes) > 10 and summary.statistics.message_count == 3000

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import io
 import os
+import struct
 import threading
 import time
 from dataclasses import dataclass, field
@@ -33,6 +34,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Union
 
 import yaml
+from mcap.records import MessageIndex
 from mcap.writer import CompressionType, Writer as McapWriter
 
 from cycle_sim.errors import BagError
@@ -61,6 +63,53 @@ _YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml: ~10x fa
 
 def _dump_yaml(doc: Any) -> str:
     return yaml.dump(doc, Dumper=_YAML_DUMPER, default_flow_style=False, sort_keys=False)
+
+
+#: MCAP Message record: opcode, record length, channel id, sequence, log time, publish time.
+_MESSAGE_RECORD = struct.Struct("<BQHIQQ")
+
+
+def _add_message(mcap: McapWriter, channel_id: int, log_time: int, publish_time: int, data: bytes,
+                 sequence: int) -> None:
+    """``mcap.add_message`` without its per-message objects and calls: the same
+    record bytes, chunk message index and statistics (the recorder writes ~6
+    messages per exchange, so at 1 kHz this is on the graph's critical path).
+    Falls back to the public call for an mcap version whose internals differ
+    (tests/test_bag_writer_reader.py compares the two files byte for byte)."""
+    try:
+        cb = mcap._Writer__chunk_builder
+        stats = mcap._Writer__statistics
+        chunk_size = mcap._Writer__chunk_size
+        buf = cb.record_writer._buffer
+    except AttributeError:
+        cb = None
+    if cb is None:
+        mcap.add_message(channel_id=channel_id, log_time=log_time, publish_time=publish_time, data=data,
+                         sequence=sequence)
+        return
+    if stats.message_count == 0:
+        stats.message_start_time = log_time
+    elif log_time < stats.message_start_time:
+        stats.message_start_time = log_time
+    if log_time > stats.message_end_time:
+        stats.message_end_time = log_time
+    stats.channel_message_counts[channel_id] += 1
+    stats.message_count += 1
+    if cb.num_messages == 0:
+        cb.message_start_time = log_time
+    elif log_time < cb.message_start_time:
+        cb.message_start_time = log_time
+    if log_time > cb.message_end_time:
+        cb.message_end_time = log_time
+    index = cb.message_indices.get(channel_id)
+    if index is None:
+        index = cb.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+    index.records.append((log_time, buf.tell()))
+    cb.num_messages += 1
+    buf.write(_MESSAGE_RECORD.pack(0x05, 22 + len(data), channel_id, sequence, log_time, publish_time))
+    buf.write(data)
+    if buf.tell() > chunk_size:
+        mcap._Writer__finalize_chunk()
 
 
 class _UnbufferedStream:
@@ -283,13 +332,9 @@ class BagWriter:
                 self._split()
                 cur = self._current
                 assert cur is not None
-            cur.mcap.add_message(
-                channel_id=cur.channel_ids[topic],
-                log_time=log_time_ns,
-                publish_time=int(publish_time_ns) if publish_time_ns is not None else log_time_ns,
-                data=bytes(data),
-                sequence=int(sequence) & 0xFFFFFFFF,
-            )
+            _add_message(cur.mcap, cur.channel_ids[topic], log_time_ns,
+                         int(publish_time_ns) if publish_time_ns is not None else log_time_ns,
+                         bytes(data), int(sequence) & 0xFFFFFFFF)
             fi = cur.info
             fi.count += 1
             fi.start_ns = log_time_ns if fi.start_ns is None else min(fi.start_ns, log_time_ns)

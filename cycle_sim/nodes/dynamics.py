@@ -58,6 +58,7 @@ from nav_msgs.msg import Odometry
 from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -194,7 +195,7 @@ class DynamicsNode(Node):
         self._settle_until: Optional[float] = None
         self._t_wait_start = time.monotonic()
         self._next_graph_check = 0.0
-        self.done = threading.Event()
+        self.done = _DoneEvent()
 
         pub = self.create_publisher
         self._pubs = {
@@ -559,7 +560,8 @@ class DynamicsNode(Node):
             elif self.mode == "realtime" and self.state == "paused" and self.step_budget > 0:
                 self._realtime_exchange()
             else:
-                executor.spin_once(timeout_sec=0.05)
+                # one call for many events (per-event spin_once costs ~3 us each, ~10 events per exchange)
+                executor.spin_until_future_complete(self.done.future, timeout_sec=0.05)
         self._flush_publishers()
         return self.exit_code
 
@@ -605,6 +607,19 @@ class DynamicsNode(Node):
                 "sim_per_wall": (self.sim.t / wall) if wall else None, "setup_seconds": self.setup_seconds,
                 "published": {TOPICS[k]: n for k, n in self.published.items()},
                 "stale_inputs": self.stale_total, "overruns": self.overruns, "exit_code": self.exit_code}
+
+
+class _DoneEvent(threading.Event):
+    """The run's end: an Event for threads, and a Future the executor can spin on."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.future = Future()
+
+    def set(self) -> None:
+        super().set()
+        if not self.future.done():
+            self.future.set_result(True)
 
 
 def _run(node: DynamicsNode, executor: Any, stop: threading.Event) -> int:

@@ -247,10 +247,10 @@ class RecorderNode(Node):
         writer = self.writer
         counts = self.counts
         if self._use_sim_time:
-            clock = self.get_clock()
+            handle = self.get_clock().handle     # rcl clock: now() without a Time object per message
 
             def stamp() -> int:
-                return clock.now().nanoseconds
+                return handle.get_now().nanoseconds
         else:
             stamp = time.time_ns
 

@@ -12,6 +12,11 @@ analysis functions then work on recorded states exactly as on computed ones:
     lin = rec.linearise(k)                        # frozen-time linear model at t = 1.5 s
     segs = steady_segments(rec)                   # trims found in the run
     track = frozen_time_modes(rec, every=0.5)     # modes along the run
+
+Other ROS 2 bags (no cycle_sim model): ``read_topic(bag, topic)`` gives a
+standard topic (Odometry, JointState, Imu, TwistStamped, Float64MultiArray,
+any numeric message) as numpy time series; ``describe_topics(bag)`` lists
+what it can read (``cycle_analysis.topics``).
 """
 from __future__ import annotations
 
@@ -24,6 +29,8 @@ import yaml
 from cycle_sim.bag.reader import BagReader
 from cycle_sim.errors import BagError, CycleSimError
 from cycle_sim.model.operating import model_at_speed
+
+from .topics import TopicSeries, describe as describe_topics, read_topic  # noqa: F401  (the foreign-bag API)
 
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 
@@ -137,6 +144,14 @@ def load(path):
     if not rows:
         raise BagError(f"{path}: /cycle/state has no messages")
     arr = np.array(rows)
+    if len(arr) > 1:  # a hole (a damaged or foreign file inside a split bag): the prefix before it
+        period = float((meta.get("integration") or {}).get("exchange_period") or 0.0)
+        gaps = np.nonzero(np.diff(arr[:, 0]) > 1.5 * period)[0] if period > 0 else []
+        if len(gaps):
+            cut = int(gaps[0]) + 1
+            problems.append(f"{path}: states missing from t = {arr[cut - 1, 0]:g} to {arr[cut, 0]:g} s "
+                            f"(damaged or missing data); only the prefix up to t = {arr[cut - 1, 0]:g} s is used")
+            arr = arr[:cut]
     times = arr[:, 0]
     x = arr[:, 1:] * ssign
     out_names = list(meta.get("output_names", []))

@@ -47,7 +47,10 @@ def continued_modes(model, x, inputs, x_ref, inputs_ref, steps=8, t=0.0):
     x, inputs = np.asarray(x, float), np.asarray(inputs, float)
     x_ref, inputs_ref = np.asarray(x_ref, float), np.asarray(inputs_ref, float)
     for s in np.linspace(0.0, 1.0, int(steps) + 1):
-        lin = linearise(model, x_ref + s * (x - x_ref), inputs_ref + s * (inputs - inputs_ref), t=t)
+        if s == 1.0:          # exactly the point of interest (no rounding in x_ref + (x - x_ref))
+            lin = linearise(model, x, inputs, t=t)
+        else:
+            lin = linearise(model, x_ref + s * (x - x_ref), inputs_ref + s * (inputs - inputs_ref), t=t)
         if lin0 is None:
             lin0 = lin
         lam, vec = np.linalg.eig(lin.A)

@@ -113,9 +113,10 @@ def test_foreign_truncated_and_garbage_bags_are_refused(bags, tmp_path):
     garbage.write_bytes(b"\x00not an mcap file at all" * 10)
     empty = tmp_path / "empty"
     empty.mkdir()
-    for path, expected in ((foreign, "not a cycle_sim bag"), (cut, ""), (garbage, ""), (empty, ""),
-                           (tmp_path / "missing", "")):
-        proc = analysis("info", path)
+    # a foreign bag: info lists what it holds (test_bag_timelines.py), the model-based commands refuse it
+    for path, expected, cmd in ((foreign, "not a cycle_sim bag", "trims"), (cut, "", "info"), (garbage, "", "info"),
+                                (empty, "", "info"), (tmp_path / "missing", "", "info")):
+        proc = analysis(cmd, path)
         assert proc.returncode == 2, (path, proc.stderr)
         assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
         assert expected in proc.stderr

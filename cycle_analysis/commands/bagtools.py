@@ -99,7 +99,38 @@ def run_markers(args):
     return 0
 
 
+def _foreign(path):
+    """What a readable ROS 2 bag that is not a cycle_sim one holds
+    (``topics.describe``), or None (a cycle_sim bag, or one ``load`` reports on)."""
+    from cycle_analysis import topics as topicmod
+    from cycle_sim.errors import BagError
+    try:
+        reader, topics = topicmod._open(path)
+    except BagError:
+        return None
+    if not topics or "/cycle/model" in topics or "/cycle/state" in topics:
+        return None
+    meta = reader.metadata if isinstance(reader.metadata, dict) else {}
+    info = meta.get("rosbag2_bagfile_information")
+    custom = info.get("custom_data") if isinstance(info, dict) else None
+    if isinstance(custom, dict) and custom.get("recorder") == "cycle_sim":
+        return None                  # a cycle_sim bag that lost its topics: load() says what is wrong
+    return topicmod.describe(path)
+
+
 def run_info(args):
+    foreign = _foreign(args.bag)
+    if foreign is not None:
+        if args.json:
+            print_json({**foreign, "cycle_sim": False})
+            return 0
+        print(f"{args.bag}: not a cycle_sim bag (no /cycle/model): the model-based commands need one; "
+              f"cycle_analysis.bag.read_topic reads these topics")
+        for name, t in foreign["topics"].items():
+            what = f"{len(t['fields'])} fields: {', '.join(t['fields'][:6])}{' ...' if len(t['fields']) > 6 else ''}" \
+                if t["readable"] else f"not readable: {t['reason']}"
+            print(f"  {name:<26} {t['type']:<36} {t['count']:>7}  {what}")
+        return 0
     rec = bagmod.load(args.bag)
     data = bagmod.info(rec)
     if args.json:

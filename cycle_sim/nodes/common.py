@@ -13,7 +13,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from cycle_sim.errors import ConfigError, CycleSimError
-from cycle_sim.nodes.lifecycle import teardown
+from cycle_sim.nodes.lifecycle import spin_for, teardown
 from cycle_sim.nodes.recorder import declare_typed
 
 #: Streamed data: reliable, deep enough that a recorder busy for a while loses nothing.
@@ -142,7 +142,7 @@ def run_node_main(name: str, make: Callable[[], Any], run: Callable[[Any, Any, t
 def spin_until_stopped(node: Any, executor: Any, stop: threading.Event) -> int:
     """Serve callbacks until SIGINT/SIGTERM, then print the node's JSON summary line."""
     while not stop.is_set():
-        executor.spin_once(timeout_sec=0.1)
+        spin_for(executor, 0.1)
     summary = getattr(node, "summary", None)
     if callable(summary):
         print(json.dumps({node.get_name(): summary()}), flush=True)

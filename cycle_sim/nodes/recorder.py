@@ -65,7 +65,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from std_srvs.srv import Trigger
 
 from cycle_sim.bag import BagWriter, QosProfile
-from cycle_sim.nodes.lifecycle import teardown
+from cycle_sim.nodes.lifecycle import spin_for, teardown
 from cycle_sim.errors import BagError, CycleSimError
 
 __all__ = ["RecorderNode", "main", "message_class", "request_qos_for", "make_executor"]
@@ -323,7 +323,7 @@ def main(args: Optional[List[str]] = None) -> int:
         executor = make_executor(node.executor_kind)
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+            spin_for(executor, 0.1)
         _drain(executor, node)
     except CycleSimError as err:
         print(f"recorder: {err}", file=sys.stderr)

@@ -2,8 +2,9 @@
 # sinusoidal road forcing of 5 mm peak amplitude beginning at t = 1 s, tuned
 # to the front suspension pitch mode at 7.54 rad/s (1.2 Hz):
 #   wavelength = 2 pi V / omega = 2 pi 13 / 7.54 = 10.833 m.
-# (At this trim cycle_sim's linear model names the 7.46 rad/s mode 'weave':
-# the cornering modes are coupled; the frequency is what matters here.)
+# (A single linearisation at this trim names the 7.46 rad/s mode 'weave':
+# the cornering modes are coupled; the roll sweep and the bag analysis name
+# it by continuation from upright, as front suspension pitch.)
 # The road coordinate is the distance travelled by each contact (road.py,
 # 'path'): the front contact starts at x = 1.54 m, so the undulation begins
 # under it after 13 m, i.e. at t = 1 s, and reaches the rear 1.54 m later.

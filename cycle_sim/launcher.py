@@ -21,6 +21,7 @@ from __future__ import annotations
 import ctypes
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -50,7 +51,10 @@ def ros_environment(base: Optional[Dict[str, str]] = None) -> Dict[str, str]:
 
 
 def default_bag_dir(sc: Scenario) -> str:
-    return f"{sc.name}_{datetime.now().strftime('%Y_%m_%d-%H_%M_%S')}"
+    """NAME_<date-time> in the working directory; the scenario's name is reduced to a plain file
+    name (a name like '../x' or '/tmp/x' in a scenario file must not choose where the bag goes)."""
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", sc.name).lstrip(".") or "scenario"
+    return f"{stem}_{datetime.now().strftime('%Y_%m_%d-%H_%M_%S')}"
 
 
 def check_bag_dir(bag_dir: Optional[str]) -> None:

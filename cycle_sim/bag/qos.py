@@ -138,6 +138,8 @@ class QosProfile:
                 avoid_ros_namespace_conventions=bool(
                     item.get("avoid_ros_namespace_conventions", False)),
             )
+        except BagError:
+            raise
         except (TypeError, ValueError) as err:
             raise BagError(f"offered_qos_profiles: {err}") from None
 
@@ -222,7 +224,7 @@ def qos_list_from_yaml(value: Union[str, Sequence[Any], None]) -> List[QosProfil
         try:
             value = yaml.safe_load(value)
         except yaml.YAMLError as err:
-            raise BagError(f"offered_qos_profiles: not YAML ({err})") from None
+            raise BagError(f"offered_qos_profiles: not YAML ({str(err).splitlines()[0]})") from None
         if value is None:
             return []
     if not isinstance(value, (list, tuple)):

@@ -16,6 +16,8 @@ naming the path and what was wrong.
 """
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import re
 import struct
@@ -273,6 +275,9 @@ class BagReader:
                     state = _TopicState(type_name=str(tm["type"]))
                     state.qos = qos_list_from_yaml(tm.get("offered_qos_profiles"))
                     topics.setdefault(str(tm["name"]), state)
+                except BagError as err:
+                    raise BagError(f"bag {self.directory}: metadata.yaml topic "
+                                   f"{tm.get('name')!r}: {err}") from None
                 except (KeyError, TypeError) as err:
                     raise BagError(f"bag {self.directory}: metadata.yaml topic entry {entry!r} "
                                    f"is malformed ({err})") from None
@@ -285,7 +290,7 @@ class BagReader:
                     state = topics.setdefault(
                         channel.topic, _TopicState(type_name=schemas[channel.schema_id].name))
                     if not state.qos and channel.metadata.get("offered_qos_profiles"):
-                        state.qos = qos_list_from_yaml(channel.metadata["offered_qos_profiles"])
+                        state.qos = self._channel_qos(file, channel)
                     state.count += int(counts.get(channel.id, 0))
                 continue
             channels = {}
@@ -299,7 +304,7 @@ class BagReader:
                     schema = schemas[record.schema_id]
                     state = topics.setdefault(record.topic, _TopicState(type_name=schema.name))
                     if not state.qos and record.metadata.get("offered_qos_profiles"):
-                        state.qos = qos_list_from_yaml(record.metadata["offered_qos_profiles"])
+                        state.qos = self._channel_qos(file, record)
                 elif isinstance(record, Message):
                     channel = channels.get(record.channel_id)
                     if channel is None:
@@ -308,6 +313,13 @@ class BagReader:
                     topics[channel.topic].count += 1
         self._topics = topics
         return topics
+
+    @staticmethod
+    def _channel_qos(file: Path, channel: Channel) -> List[QosProfile]:
+        try:
+            return qos_list_from_yaml(channel.metadata["offered_qos_profiles"])
+        except BagError as err:
+            raise BagError(f"bag file {file}: topic {channel.topic}: {err}") from None
 
     def _check_channel(self, file: Path, channel: Channel, schemas: Dict[int, Schema]) -> None:
         if channel.message_encoding != "cdr":
@@ -403,7 +415,8 @@ class BagReader:
             if decoder is None:
                 text = self._definitions.get(raw.type_name, "")
                 try:
-                    decoder = generate_dynamic(raw.type_name, text)[raw.type_name]
+                    with contextlib.redirect_stderr(io.StringIO()):   # its parser prints, then raises
+                        decoder = generate_dynamic(raw.type_name, text)[raw.type_name]
                 except Exception as err:  # the parser raises several types for a bad schema
                     raise BagError(f"bag {self.path}: schema of {raw.type_name} cannot be "
                                    f"parsed: {err}") from None

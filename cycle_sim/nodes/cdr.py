@@ -16,6 +16,7 @@ import struct
 from functools import lru_cache
 from typing import Any, Callable, Dict, Mapping
 
+import numpy as np
 from mcap_ros2._dynamic import serialize_dynamic
 
 from cycle_sim.bag.msgdefs import message_definition
@@ -205,8 +206,6 @@ class _Reader:
         return s
 
     def f64s(self, n: int = -1):
-        import numpy as np
-
         if n < 0:
             n = self.u32()
         if n == 0:
@@ -228,8 +227,17 @@ def _decoding(type_name: str, fn: Callable[[_Reader], Any], data: bytes) -> Any:
         raise CdrError(f"{type_name}: malformed message ({err})") from None
 
 
+_F64_HEAD = struct.Struct("<III")          # empty layout.dim, data_offset, data count
+_STAMP_LEN = struct.Struct("<iII")         # header stamp, frame_id length
+
+
 def decode_float64_array(data: bytes):
     """std_msgs/Float64MultiArray -> its data (numpy); the layout is skipped."""
+    if len(data) >= 16 and data[:2] == b"\x00\x01":
+        dims, _, n = _F64_HEAD.unpack_from(data, 4)
+        if dims == 0 and len(data) == 20 + 8 * n:       # what the simulation nodes write
+            return np.frombuffer(data, dtype="<f8", count=n, offset=20).copy() if n else np.zeros(0)
+
     def read(r: _Reader):
         for _ in range(r.u32()):          # layout.dim: label, size, stride
             r.string()
@@ -242,6 +250,23 @@ def decode_float64_array(data: bytes):
 
 def decode_pose_array(data: bytes):
     """geometry_msgs/PoseArray -> (stamp ns, frame_id, array (n, 7): x y z qx qy qz qw)."""
+    if len(data) >= 16 and data[:2] == b"\x00\x01":
+        sec, nsec, m = _STAMP_LEN.unpack_from(data, 4)
+        pos = 16 + m
+        if 0 < m and pos + 4 <= len(data) and data[pos - 1] == 0:
+            pos += -(pos - 4) % 4
+            (n,) = struct.unpack_from("<I", data, pos)
+            pos += 4
+            pos += -(pos - 4) % 8
+            if len(data) == pos + 56 * n:
+                try:
+                    frame = data[16:16 + m - 1].decode("utf-8")
+                except UnicodeDecodeError:
+                    frame = None
+                if frame is not None:
+                    arr = np.frombuffer(data, dtype="<f8", count=7 * n, offset=pos).reshape(n, 7).copy()
+                    return sec * 1_000_000_000 + nsec, frame, arr
+
     def read(r: _Reader):
         t_ns = r.stamp()
         frame = r.string()

@@ -54,7 +54,7 @@ def rotation(R_sae) -> np.ndarray:
 
 def quaternion(R) -> Tuple[float, float, float, float]:
     """(x, y, z, w) of a rotation matrix, w >= 0 (Shepperd's method, stable)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(R, dtype=float).tolist()
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R if isinstance(R, tuple) else np.asarray(R, float).tolist()
     tr = r00 + r11 + r22
     if tr > 0:
         s = 2.0 * math.sqrt(1.0 + tr)
@@ -295,9 +295,9 @@ class TopicView:
         wheel's heading, y to its left, z the road normal up."""
         poses = []
         for g in geometry:
+            (lx, ly, lz), (ax, ay, az), (nx, ny, nz) = g["long"].tolist(), g["lat"].tolist(), g["normal"].tolist()
             # columns C long, -C lat, -C normal, with C = diag(1, -1, -1)
-            R = np.column_stack([g["long"], g["lat"], g["normal"]]) * [[1.0, -1.0, -1.0], [-1.0, 1.0, 1.0],
-                                                                    [-1.0, 1.0, 1.0]]
+            R = ((lx, -ax, -nx), (-ly, ay, ny), (-lz, az, nz))
             poses.append((C @ g["point"], quaternion(R)))
         return poses
 

@@ -99,9 +99,19 @@ def split_drive(drive, brake_split):
     return rear, front
 
 
+JACOBIANS = ("auto", "batched", "columns")
+
+
 def solve_steady(model, speed, roll=0.0, x_guess=None, inputs_guess=None, free_inputs=None,
-                 tol=1e-9, max_iter=40, acceleration=0.0, brake_split=None):
+                 tol=1e-9, max_iter=40, acceleration=0.0, brake_split=None, jacobian="auto"):
     """Newton solve of one steady (or quasi-steady accelerating) state.
+
+    ``jacobian``: "columns" differentiates the residual by complex step one
+    column per evaluation (numpy or the compiled twin, the reference);
+    "batched" takes every column from one call of the compiled complex twin
+    (as ``linearise``) and applies the chain rule of the brake split and the
+    acceleration targets; "auto" batches when that kernel is available
+    (compiled.jacobian_kernel).  The last Jacobian is kept on the result.
 
     With ``acceleration`` a the forward speed and the wheel spins grow at
     a and (spin / V) a while everything else stays constant: the frozen-time
@@ -168,11 +178,45 @@ def solve_steady(model, speed, roll=0.0, x_guess=None, inputs_guess=None, free_i
             r = r - target
         return r
 
+    if jacobian not in JACOBIANS:
+        raise ModelError(f"trim jacobian={jacobian!r}: expected one of {', '.join(JACOBIANS)}")
+    kern = None
+    if jacobian != "columns":
+        from cycle_sim.model.compiled import jacobian_kernel
+        kern = jacobian_kernel(model, fast=True if jacobian == "batched" else None)
+        if kern is None and jacobian == "batched":
+            raise ModelError(f"{model.name}: no compiled complex-step kernel for a batched trim Jacobian")
+
+    def batched_jacobian(z):
+        """dr/dz from one call of the complex twin: df/dx, df/du at the real point."""
+        xx, uu = unpack(np.real(z), x, u)
+        A, B = kern.jacobian(0.0, xx, uu)
+        cols_u = B[:, free].copy()
+        if split:                      # the unknown is the total torque D: chain rule through split_drive
+            k = free.index(i_rear)
+            h = 1e-30
+            d_rear, d_front = split_drive(complex(np.real(z[len(unknown_x) + k]), h), brake_split)
+            cols_u[:, k] = B[:, i_rear] * (np.imag(d_rear) / h) + B[:, i_front] * (np.imag(d_front) / h)
+        J = np.hstack([A[:, unknown_x], cols_u])[eq_rows]
+        if acceleration:               # the spin-rate targets grow with the spins themselves
+            for row in spin_rows:
+                if row in unknown_x:
+                    J[eq_rows.index(row), unknown_x.index(row)] -= acceleration / speed
+        return J
+
+    def newton_jacobian(z):
+        if kern is not None:
+            try:
+                return batched_jacobian(z)
+            except np.linalg.LinAlgError:
+                pass                   # singular at this iterate: numpy names it below
+        return complex_step_jacobian(residual, z)
+
     z = pack(x, u)
     r = np.real(residual(z))
     names = model.state_names
     for it in range(1, max_iter + 1):
-        J = complex_step_jacobian(residual, z)
+        J = newton_jacobian(z)
         try:
             step = np.linalg.lstsq(J, -r, rcond=None)[0]
         except np.linalg.LinAlgError:
@@ -195,6 +239,7 @@ def solve_steady(model, speed, roll=0.0, x_guess=None, inputs_guess=None, free_i
     x, u = unpack(z, x, u)
     result = Trim(model, np.real(x), np.real(u), speed, roll, it, float(np.max(np.abs(r))), free_inputs)
     result.acceleration = acceleration
+    result.jacobian = np.real(J)       # d(steady residual)/d(unknowns) at the last Newton step
     return result
 
 

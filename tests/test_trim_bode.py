@@ -81,3 +81,21 @@ def test_linear_model_exports(tmp_path):
     assert lin.C.shape == (3, len(lin.state_names)) and lin.D.shape == (3, 1)
     # the output of a state is a selector row
     assert np.allclose(lin.C[0], np.eye(len(lin.state_names))[lin.state_names.index("steer")])
+
+
+@pytest.mark.parametrize("roll,acceleration,split", [(0.5, 0.0, None), (0.2, -5.0, 0.7), (0.2, 2.5, None)])
+def test_batched_trim_jacobian_equals_the_column_by_column_complex_step(roll, acceleration, split):
+    """The Newton Jacobian from one call of the compiled complex twin (with the
+    chain rule of the brake split and of the acceleration targets) equals the
+    complex step of the residual itself, column by column; the trims agree."""
+    from cycle_analysis.trim import solve_steady
+
+    model = model_at_speed("sl2001", 20.0)
+    ref = solve_steady(model, 20.0, 0.0, jacobian="columns")
+    a = solve_steady(model, 20.0, roll, ref.x, ref.inputs, acceleration=acceleration, brake_split=split,
+                     jacobian="columns")
+    b = solve_steady(model, 20.0, roll, ref.x, ref.inputs, acceleration=acceleration, brake_split=split,
+                     jacobian="batched")
+    assert a.iterations == b.iterations
+    assert np.max(np.abs(a.jacobian - b.jacobian)) <= 1e-10 * np.max(np.abs(a.jacobian))
+    assert np.max(np.abs(a.x - b.x)) <= 1e-9 and np.max(np.abs(a.inputs - b.inputs)) <= 1e-6

@@ -2,7 +2,8 @@
 
 The graph (dynamics, controller, road, recorder) runs a lockstep SL2001
 straight-running scenario with a sine road at a 1 kHz exchange (dt = 1 ms,
-one RK4 step per exchange): in one process (one EventsExecutor) and with one
+one RK4 step per exchange; /cycle/odom and /cycle/joint_states at 100 Hz, and
+also at every exchange): in one process (one EventsExecutor) and with one
 process per node.  Baseline in the same run: the same loop without ROS
 (cycle_sim.offline.run_offline, the same classes and conversions).  Also
 printed: the 100 Hz exchange of the shipped scenarios (dt 2 ms x 5), and
@@ -34,8 +35,8 @@ from cycle_sim.offline import run_offline  # noqa: E402
 from cycle_sim.scenario import scenario_from_dict  # noqa: E402
 
 
-def scenario(duration: float, dt: float, exchange: float, fast: bool = True):
-    return scenario_from_dict({"fast": fast,
+def scenario(duration: float, dt: float, exchange: float, fast: bool = True, odometry: float = 0.01):
+    return scenario_from_dict({"fast": fast, "odometry_period_s": odometry,
         "name": "bench_graph", "machine": "sl2001", "initial": {"speed": 13.0, "kind": "straight"},
         "duration": duration, "dt": dt, "exchange_period": exchange, "lockstep_timeout_s": 20.0,
         "controller": {"speed": {}, "lean": {"roll_ref": 0.0}},
@@ -43,14 +44,18 @@ def scenario(duration: float, dt: float, exchange: float, fast: bool = True):
     })
 
 
-CASES = (("1 kHz exchange (dt 1 ms)", 0.001, 0.001), ("100 Hz exchange (dt 2 ms x 5)", 0.002, 0.01))
+# (label, dt, exchange period, odometry period): /cycle/odom + /cycle/joint_states
+# at the default 100 Hz, and at every exchange (two more messages per exchange)
+CASES = (("1 kHz exchange (dt 1 ms)", 0.001, 0.001, 0.01),
+         ("1 kHz, odom every exchange", 0.001, 0.001, 0.0),
+         ("100 Hz exchange (dt 2 ms x 5)", 0.002, 0.01, 0.01))
 HOWS = ("no ROS (baseline)", "one process", "one process per node")
 
 
 def measure(case: int, how: int, duration: float, fast: bool) -> dict:
     """One measurement (run in a fresh interpreter by main, so that cases do not share threads)."""
-    label, dt, exchange = CASES[case]
-    sc = scenario(duration, dt, exchange, fast)
+    label, dt, exchange, odometry = CASES[case]
+    sc = scenario(duration, dt, exchange, fast, odometry)
     rhs = "compiled" if fast else "numpy"
     if how == 0:
         base = run_offline(sc)

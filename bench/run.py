@@ -246,10 +246,10 @@ def graph(skip):
         if r["how"].startswith("no ROS"):
             continue
         rhs = r.get("rhs", "")
-        target = 2.0 if r["case"].startswith("1 kHz") and r["how"] == "one process" else None
+        target = 2.0 if r["case"].startswith("1 kHz exchange") and r["how"] == "one process" else None
         base = next((b["sim_per_wall"] for b in rows if b["case"] == r["case"] and b.get("rhs", "") == rhs
                      and b["how"].startswith("no ROS")), None)
-        row("graph", f"{r['case'][:14]}, {rhs} RHS, {r['how']}", r["sim_per_wall"], "sim s/s", target=target,
+        row("graph", f"{r['case']}, {rhs} RHS, {r['how']}", r["sim_per_wall"], "sim s/s", target=target,
             better="higher", note=f"(no-ROS loop: {base:.3g} sim s/s)" if base else "")
     row("graph", "peak memory (largest process)", peak_mb, "MB", target=400.0,
         note="(max resident set over the benchmark's processes)")

@@ -20,6 +20,8 @@ Keys (SI units, angles in rad; ``roll_deg`` may replace ``roll``)::
     realtime_factor: 1.0              # realtime: sim seconds per wall second
     lockstep_timeout_s: 5.0           # wall seconds without an input -> abort
     diagnostics_period_s: 0.1         # sim seconds between full diagnostic arrays
+    odometry_period_s: 0.01           # sim seconds between /cycle/odom + /cycle/joint_states (0: every exchange)
+    markers_period_s: 0.05            # sim seconds between /cycle/markers (0: none)
     start_paused: false               # wait for the dynamics node's ~/resume or ~/step service
     controller:                       # false = no controller node (initial inputs held)
       speed: {acceleration: -2.5, brake_split: 0.9}
@@ -50,7 +52,8 @@ GRAPH_TOPICS = ["/clock", "/cycle/model", "/cycle/state_names", "/cycle/output_n
                 "/cycle/outputs", "/cycle/odom", "/cycle/joint_states", "/cycle/contact_points",
                 "/cycle/diagnostics", "/cycle/markers", "/cycle/cmd", "/road/contact_surface"]
 TOP_KEYS = {"name", "description", "machine", "overrides", "initial", "duration", "mode", "dt", "exchange_period",
-            "realtime_factor", "lockstep_timeout_s", "start_timeout_s", "diagnostics_period_s", "start_paused", "fast",
+            "realtime_factor", "lockstep_timeout_s", "start_timeout_s", "diagnostics_period_s", "odometry_period_s",
+            "markers_period_s", "start_paused", "fast",
             "controller",
             "road", "record", "thesis"}
 
@@ -83,6 +86,8 @@ class Scenario:
     lockstep_timeout_s: float = 5.0
     start_timeout_s: float = 30.0
     diagnostics_period_s: float = 0.1
+    odometry_period_s: float = 0.01
+    markers_period_s: float = 0.05
     start_paused: bool = False
     fast: bool = True
     controller: Optional[Dict[str, Any]] = None      # None: no controller node
@@ -118,6 +123,7 @@ class Scenario:
             "duration": self.duration, "realtime_factor": self.realtime_factor,
             "lockstep_timeout_s": self.lockstep_timeout_s, "start_timeout_s": self.start_timeout_s,
             "diagnostics_period_s": self.diagnostics_period_s, "start_paused": self.start_paused,
+            "odometry_period_s": self.odometry_period_s, "markers_period_s": self.markers_period_s,
             "fast": self.fast,
             "wait_for_cmd": self.controller is not None, "wait_for_road": True,
             "expect_recorder": bool(expect_recorder and bag_dir is not None),
@@ -209,9 +215,9 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<scenario>", defa
     for key in ("dt", "exchange_period", "realtime_factor", "lockstep_timeout_s", "start_timeout_s"):
         if key in data:
             setattr(sc, key, _number(data[key], f"{where}: {key}", positive=True))
-    if "diagnostics_period_s" in data:
-        sc.diagnostics_period_s = _number(data["diagnostics_period_s"], f"{where}: diagnostics_period_s",
-                                          minimum=0.0)
+    for key in ("diagnostics_period_s", "odometry_period_s", "markers_period_s"):
+        if key in data:
+            setattr(sc, key, _number(data[key], f"{where}: {key}", minimum=0.0))
     for key in ("start_paused", "fast"):
         if key in data:
             if not isinstance(data[key], bool):

@@ -87,20 +87,13 @@ def _add_message(mcap: McapWriter, channel_id: int, log_time: int, publish_time:
         mcap.add_message(channel_id=channel_id, log_time=log_time, publish_time=publish_time, data=data,
                          sequence=sequence)
         return
-    if stats.message_count == 0:
-        stats.message_start_time = log_time
-    elif log_time < stats.message_start_time:
-        stats.message_start_time = log_time
-    if log_time > stats.message_end_time:
-        stats.message_end_time = log_time
+    for span, empty in ((stats, stats.message_count == 0), (cb, cb.num_messages == 0)):   # file, chunk
+        if empty or log_time < span.message_start_time:
+            span.message_start_time = log_time
+        if log_time > span.message_end_time:
+            span.message_end_time = log_time
     stats.channel_message_counts[channel_id] += 1
     stats.message_count += 1
-    if cb.num_messages == 0:
-        cb.message_start_time = log_time
-    elif log_time < cb.message_start_time:
-        cb.message_start_time = log_time
-    if log_time > cb.message_end_time:
-        cb.message_end_time = log_time
     index = cb.message_indices.get(channel_id)
     if index is None:
         index = cb.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])

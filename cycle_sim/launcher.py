@@ -6,8 +6,13 @@ Two ways, same parameters (``Scenario.node_parameters``):
   the dynamics node's run loop;
 * ``processes=True``: one ``python -m cycle_sim.nodes.<node>`` process per
   node with a ``--params-file``, as a ROS launch file would start them.
-  Children get SIGTERM if the launcher dies (PR_SET_PDEATHSIG) and are
-  always reaped: no orphans.
+  The children form one process group of their own; they get SIGTERM if the
+  launcher dies (PR_SET_PDEATHSIG); at the end whatever still runs is killed,
+  the group too, and every child is reaped: no orphans.  A child that ends
+  during the run is reported (stderr, ``summary["faults"]``); the dynamics
+  node decides what that means (docs/ros_interface.md, "Faults"), except for
+  the recorder of a lockstep run: the launcher stops the run 2 s after it is
+  gone.  A bag whose recorder died is rewritten complete (``repair_bag``).
 
 The run ends when the dynamics node ends (duration reached, aborted, or
 SIGINT/SIGTERM); the controller, road and recorder are then stopped with
@@ -30,7 +35,7 @@ import threading
 import time
 from datetime import datetime
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional
 
 import yaml
 
@@ -151,13 +156,21 @@ def run_in_process(sc: Scenario, bag_dir: Optional[str], stop: Optional[threadin
 
 
 # ---------------------------------------------------------------------- processes
-def _die_with_parent() -> None:  # pragma: no cover - runs in the child
-    try:
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGTERM)          # PR_SET_PDEATHSIG
-    except OSError:
-        pass
-    os.setpgrp()   # a terminal's Ctrl-C reaches the launcher only; it stops the children in order
+def _child_setup(pgid: int) -> Callable[[], None]:
+    """preexec_fn of every child: die with the launcher, and join the run's process group.
+
+    The children share one process group of their own (the first child leads it):
+    a terminal's Ctrl-C reaches the launcher only, which stops them in order, and
+    at the end the launcher can signal the whole group, grandchildren included.
+    """
+    def setup() -> None:  # pragma: no cover - runs in the child
+        try:
+            libc = ctypes.CDLL("libc.so.6", use_errno=True)
+            libc.prctl(1, signal.SIGTERM)          # PR_SET_PDEATHSIG
+        except OSError:
+            pass
+        os.setpgid(0, pgid)
+    return setup
 
 
 def _last_json(text: str, key: str) -> Optional[Dict[str, Any]]:
@@ -172,13 +185,118 @@ def _last_json(text: str, key: str) -> Optional[Dict[str, Any]]:
     return None
 
 
+class _Output(threading.Thread):
+    """Reads a child's stdout as it comes (a full pipe would block the child)."""
+
+    def __init__(self, stream: Any) -> None:
+        super().__init__(daemon=True)
+        self.stream, self.lines = stream, []
+
+    def run(self) -> None:
+        try:
+            for line in self.stream:
+                self.lines.append(line)
+        except (OSError, ValueError):
+            pass
+
+    def text(self, timeout: float = 5.0) -> str:
+        self.join(timeout)
+        return "".join(self.lines)
+
+
+def _how(code: Optional[int]) -> str:
+    if code is None:
+        return "still running"
+    if code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit code {code}"
+
+
+def group_members(pgid: int) -> List[int]:
+    """Processes of process group ``pgid`` that still exist (a /proc scan, zombies included)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid:        # fields after "pid (comm)": state ppid pgrp ...
+            found.append(int(entry.name))
+    return found
+
+
+def _stop_group(procs: Dict[str, subprocess.Popen], pgid: Optional[int]) -> None:
+    """Nothing of the run survives: SIGKILL what still runs, then the whole group; reap."""
+    for proc in procs.values():
+        if proc.poll() is None:
+            proc.kill()
+    if pgid is not None:
+        try:
+            os.killpg(pgid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+    for proc in procs.values():
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:  # pragma: no cover - a process in D state
+            pass
+
+
+def repair_bag(bag_dir: str, **writer_options: Any) -> Optional[str]:
+    """A bag whose recorder died (SIGKILL): rewrite its readable part complete, in place.
+
+    The recovered files take the original names (so rosbags, which needs each file's
+    MCAP summary, reads the bag); the damaged originals are kept in
+    ``BAG/damaged_original/``.  Returns what was done, or None when nothing was needed.
+    """
+    import warnings
+
+    from .bag import BagReader, recover_bag
+    from .errors import BagError
+
+    bag = Path(bag_dir)
+    if not bag.is_dir() or not any(bag.glob("*.mcap")):
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            reader = BagReader(bag)
+            if reader.complete and reader.info is not None and reader.info.get("message_count") == \
+                    reader.message_count:
+                return None
+            work = bag / ".recovering" / bag.name
+            recover_bag(bag, work, **writer_options)
+        except BagError as err:
+            return f"bag {bag} could not be recovered: {err}"
+    kept = bag / "damaged_original"
+    kept.mkdir(exist_ok=True)
+    for f in list(bag.glob("*.mcap")) + [bag / "metadata.yaml"]:
+        if f.exists():
+            f.rename(kept / f.name)
+    for f in work.iterdir():
+        f.rename(bag / f.name)
+    work.rmdir()
+    work.parent.rmdir()
+    return f"bag {bag} recovered up to its last complete chunk (damaged originals in {kept})"
+
+
 def run_processes(sc: Scenario, bag_dir: Optional[str], stop: Optional[threading.Event] = None,
                   on_started=None, stop_timeout_s: float = 20.0) -> Dict[str, Any]:
+    """One process per node; see the module docstring and docs/ros_interface.md ("Faults")."""
     params = sc.node_parameters(bag_dir)
     env = ros_environment()
     stop = stop or threading.Event()
     procs: Dict[str, subprocess.Popen] = {}
-    summary: Dict[str, Any] = {"processes": True}
+    outputs: Dict[str, _Output] = {}
+    faults: List[Dict[str, Any]] = []
+    summary: Dict[str, Any] = {"processes": True, "faults": faults}
+    pgid: Optional[int] = None
+    lockstep = params["dynamics"].get("mode", "lockstep") == "lockstep"
     with tempfile.TemporaryDirectory(prefix="cycle_sim_run_") as tmp:
         try:
             for name in NODE_ORDER:
@@ -188,60 +306,94 @@ def run_processes(sc: Scenario, bag_dir: Optional[str], stop: Optional[threading
                 pfile.write_text(yaml.safe_dump({name: {"ros__parameters": params[name]}}, sort_keys=False))
                 cmd = [sys.executable, "-m", f"cycle_sim.nodes.{name}", "--ros-args", "--params-file", str(pfile)]
                 procs[name] = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=None, text=True,
-                                               preexec_fn=_die_with_parent)
+                                               preexec_fn=_child_setup(pgid or 0))
+                if pgid is None:
+                    pgid = procs[name].pid
+            for name, proc in procs.items():     # threads only after the forks (preexec_fn)
+                outputs[name] = _Output(proc.stdout)
+                outputs[name].start()
             summary["pids"] = {n: p.pid for n, p in procs.items()}
+            summary["pgid"] = pgid
             if on_started is not None:
-                on_started(summary["pids"])
+                on_started(summary["pids"], pgid)
             dyn = procs["dynamics"]
-            interrupted = False
+            interrupted = aborted = False
+            grace_until: Optional[float] = None
             while dyn.poll() is None:
-                if stop.wait(0.05) and not interrupted:
+                if stop.wait(0.05) and not interrupted and not aborted:
                     interrupted = True
                     dyn.send_signal(signal.SIGINT)
-            outputs: Dict[str, str] = {"dynamics": dyn.stdout.read() if dyn.stdout else ""}
-            for name, proc in procs.items():
-                if name != "dynamics" and proc.poll() is None:
-                    proc.send_signal(signal.SIGINT)
-            for name, proc in procs.items():
-                if name == "dynamics":
-                    continue
-                try:
-                    out, _ = proc.communicate(timeout=stop_timeout_s)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-                    out, _ = proc.communicate()
-                outputs[name] = out or ""
+                for name, proc in procs.items():
+                    if name == "dynamics" or proc.poll() is None or any(f["node"] == name for f in faults):
+                        continue
+                    faults.append({"node": name, "pid": proc.pid, "how": _how(proc.returncode),
+                                   "wall": time.time()})
+                    print(f"launcher: the {name} node (pid {proc.pid}) ended during the run "
+                          f"({_how(proc.returncode)})", file=sys.stderr, flush=True)
+                    if name == "recorder" and lockstep and grace_until is None:
+                        # the bag is what a recorded lockstep run is for; let the dynamics node
+                        # report the loss itself first (it sees a clean exit at once)
+                        grace_until = time.monotonic() + 2.0
+                if grace_until is not None and time.monotonic() > grace_until and not (interrupted or aborted):
+                    aborted = True
+                    print("launcher: stopping the run: the recorder is gone", file=sys.stderr, flush=True)
+                    dyn.send_signal(signal.SIGINT)
+            # stop the others: inputs first, the recorder last (it takes what they sent)
+            for group in (("controller", "road"), ("recorder",)):
+                for name in group:
+                    if name in procs and procs[name].poll() is None:
+                        procs[name].send_signal(signal.SIGINT)
+                for name in group:
+                    if name in procs:
+                        try:
+                            procs[name].wait(timeout=stop_timeout_s)
+                        except subprocess.TimeoutExpired:
+                            faults.append({"node": name, "pid": procs[name].pid, "how": "did not stop; killed",
+                                           "wall": time.time()})
+                            procs[name].kill()
+                            procs[name].wait()
+            text = {n: o.text() for n, o in outputs.items()}
             codes = {n: p.returncode for n, p in procs.items()}
             summary["exit_codes"] = codes
-            dsum = _last_json(outputs["dynamics"], "dynamics") or {}
+            dsum = _last_json(text["dynamics"], "dynamics") or {}
             summary["dynamics"] = dsum
             others = {}
             for name in ("controller", "road"):
                 if name in procs:
-                    got = _last_json(outputs[name], name)
+                    got = _last_json(text[name], name)
                     if got is not None:
                         others[name] = got
             summary.update(others)
             recorded: Dict[str, int] = {}
             if "recorder" in procs:
-                rec = _last_json(outputs["recorder"], "recorder")
+                rec = _last_json(text["recorder"], "recorder")
                 summary["recorder"] = rec
                 recorded = (rec or {}).get("counts", {})
+                if codes["recorder"] != 0 and bag_dir is not None:
+                    rp = params["recorder"]
+                    note = repair_bag(bag_dir, max_bytes=rp.get("split_max_bytes") or None,
+                                      max_duration_s=rp.get("split_max_duration_s") or None)
+                    if note:
+                        summary["bag_repair"] = note
+                        print(f"launcher: {note}", file=sys.stderr, flush=True)
             summary["topics"] = _published_vs_recorded(dsum, others, recorded)
             code = codes["dynamics"]
-            if code == EXIT_OK and "recorder" in procs and codes["recorder"] != 0:
+            if code < 0:          # killed by a signal: no summary, no final diagnostic
+                faults.append({"node": "dynamics", "pid": dyn.pid, "how": _how(code), "wall": time.time()})
+                print(f"launcher: the dynamics node (pid {dyn.pid}) {_how(code)}", file=sys.stderr, flush=True)
                 code = EXIT_ABORTED
-            if code < 0:          # killed by a signal
+            elif code == EXIT_OK and aborted:
+                code = EXIT_ABORTED
+            elif code == EXIT_OK and not interrupted and dsum.get("end_reason") not in (None, "run complete"):
+                code = EXIT_INTERRUPTED       # stopped by a signal that did not come from the launcher
+            if code == EXIT_OK and "recorder" in procs and codes["recorder"] != 0:
                 code = EXIT_ABORTED
             summary["exit_code"] = EXIT_INTERRUPTED if interrupted and code == EXIT_OK else code
         finally:
+            _stop_group(procs, pgid)
+            for out in outputs.values():
+                out.join(2.0)
             for proc in procs.values():
-                if proc.poll() is None:
-                    proc.kill()
-                try:
-                    proc.wait(timeout=10)
-                except subprocess.TimeoutExpired:  # pragma: no cover
-                    pass
                 if proc.stdout:
                     proc.stdout.close()
     return summary

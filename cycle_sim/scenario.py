@@ -28,7 +28,8 @@ Keys (SI units, angles in rad; ``roll_deg`` may replace ``roll``)::
       lean: {roll_ref: 0.5236}
       excitation: {type: pulse, amplitude: 10, start: 0.1, duration: 0.02}
     road: {type: sine, amplitude: 0.005, wavelength: 10.83, start: 14.5}
-    record: {topics: [...]}           # default: every topic of the graph
+    record: {topics: [...]}           # default: every topic of the graph; also
+                                      # split_max_bytes, split_max_duration_s (bag _0, _1 ... files)
 
 The controller and road sections are those of cycle_sim.control and
 cycle_sim.road (validated there, errors name the key).
@@ -93,6 +94,7 @@ class Scenario:
     controller: Optional[Dict[str, Any]] = None      # None: no controller node
     road: Dict[str, Any] = field(default_factory=dict)
     record_topics: List[str] = field(default_factory=lambda: list(GRAPH_TOPICS))
+    record_split: Dict[str, Any] = field(default_factory=dict)     # recorder split_max_bytes / _duration_s
     source: str = "<scenario>"
 
     # ------------------------------------------------------------------ checks
@@ -143,7 +145,8 @@ class Scenario:
             out["controller"] = ctl
         out["road"] = {k: v for k, v in self.road.items() if not (isinstance(v, str) and v == "" and k == "file")}
         if bag_dir is not None:
-            out["recorder"] = {"bag_dir": str(bag_dir), "topics": list(self.record_topics), "use_sim_time": True}
+            out["recorder"] = {"bag_dir": str(bag_dir), "topics": list(self.record_topics), "use_sim_time": True,
+                               **self.record_split}
         return out
 
     def with_overrides(self, duration: Optional[float] = None, mode: Optional[str] = None) -> "Scenario":
@@ -247,8 +250,19 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<scenario>", defa
         if candidate.is_file():
             sc.road["file"] = str(candidate)
     rec = data.get("record") or {}
-    if not isinstance(rec, Mapping) or set(rec) - {"topics"}:
-        raise ConfigError(f"{where}: record: expected a mapping with 'topics'")
+    if not isinstance(rec, Mapping) or set(rec) - {"topics", "split_max_bytes", "split_max_duration_s"}:
+        raise ConfigError(f"{where}: record: expected a mapping with 'topics', 'split_max_bytes', "
+                          "'split_max_duration_s'")
+    if "split_max_bytes" in rec:
+        value = rec["split_max_bytes"]
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ConfigError(f"{where}: record.split_max_bytes: expected an integer >= 0 (0 = no split)")
+        sc.record_split["split_max_bytes"] = int(value)
+    if "split_max_duration_s" in rec:
+        sc.record_split["split_max_duration_s"] = _number(rec["split_max_duration_s"],
+                                                          f"{where}: record.split_max_duration_s")
+        if sc.record_split["split_max_duration_s"] < 0:
+            raise ConfigError(f"{where}: record.split_max_duration_s: expected >= 0 s (0 = no split)")
     if "topics" in rec:
         topics = rec["topics"]
         if not isinstance(topics, list) or not all(isinstance(t, str) and t.startswith("/") for t in topics):

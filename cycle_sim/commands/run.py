@@ -69,10 +69,11 @@ def run(args):
     sc = load_scenario(args.scenario).with_overrides(duration=args.duration, mode=args.mode)
     bag = None if args.no_bag else (args.bag or default_bag_dir(sc))
     stop = threading.Event()
-    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+    # Ctrl-C, kill, a closed terminal: stop the graph in order, close the bag (exit 130)
+    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
 
-    def started(pids):
-        print(json.dumps({"launcher": {"pids": pids}}), flush=True)
+    def started(pids, pgid=None):
+        print(json.dumps({"launcher": {"pids": pids, "pgid": pgid}}), flush=True)
 
     try:
         summary = run_scenario(sc, bag, processes=args.processes, stop=stop,

@@ -69,6 +69,7 @@ from cycle_sim.errors import ConfigError, CycleSimError
 from cycle_sim.nodes import cdr, frames
 from cycle_sim.nodes.common import (CLOCK_QOS, EXIT_ABORTED, EXIT_OK, LATCHED_QOS, STREAM_QOS, declare_all,
                                     key_values, run_node_main)
+from cycle_sim.nodes.peers import PeerMonitor
 from cycle_sim.simulator import (ERROR, OK, WARN, InitialCondition, LockstepGate, Simulator, Status,
                                  balance_status, build_model, initial_state, pin_rhs_path, tyre_statuses)
 
@@ -216,6 +217,11 @@ class DynamicsNode(Node):
             self.create_subscription(JointState, TOPICS["cmd"], self._on_cmd, STREAM_QOS, raw=True),
             self.create_subscription(PoseArray, TOPICS["road"], self._on_road, STREAM_QOS, raw=True),
         ]
+        # a peer that leaves the graph or goes silent mid-run (nodes/peers.py, docs "Faults")
+        self.peers = PeerMonitor(self, list(self.gate.required), bool(p["expect_recorder"]), self.mode,
+                                 p["lockstep_timeout_s"])
+        self._next_peer_check = 0.0
+        self.end_reason: Optional[str] = None
         self._srvs = [self.create_service(Trigger, "~/" + name, cb) for name, cb in
                       (("pause", self._srv_pause), ("resume", self._srv_resume), ("step", self._srv_step),
                        ("reset", self._srv_reset))]
@@ -295,6 +301,7 @@ class DynamicsNode(Node):
 
     def _offer(self, kind: str, t_ns: int, payload: Any) -> None:
         self.latest[kind] = payload
+        self.peers.received(kind)
         if self.mode == "lockstep" and self.state in ("running", "paused"):
             if self.gate.offer(kind, t_ns, payload) == "stale":
                 self.stale_total += 1
@@ -393,6 +400,8 @@ class DynamicsNode(Node):
             statuses += tyre_statuses(self.model, outputs)
         if self._rest_status is not None:
             statuses.append(self._rest_status)
+        if self.peers.status() is not None:
+            statuses.append(self.peers.status())
         statuses += extra or []
         changed = any(self._levels.get(s.name) != s.level for s in statuses)
         period_k = max(1, int(round(self.params["diagnostics_period_s"] * 1e9 / self.sim.exchange_ns))) \
@@ -428,6 +437,9 @@ class DynamicsNode(Node):
         """Another simulation on the same ROS domain (its /clock, state or answers would mix
         with ours: lockstep would take the first answer with the right stamp)."""
         counts = {TOPICS[k]: self.count_publishers(TOPICS[k]) for k in ("clock", "state", "cmd", "road")}
+        for kind in ("cmd", "road"):      # a peer restarted while DDS still lists its killed instance
+            if counts[TOPICS[kind]] > 1 and self.peers.restarted(kind):
+                counts[TOPICS[kind]] = 1
         extra = [f"{n} publishers on {t}" for t, n in counts.items() if n > 1]
         if not extra:
             return None
@@ -453,6 +465,12 @@ class DynamicsNode(Node):
             elif now - self._t_wait_start > self.params["start_timeout_s"]:
                 self._fail(f"peers missing after {self.params['start_timeout_s']:g} s: {missing}", "lockstep")
             return
+        if self.state in ("running", "paused") and now >= self._next_peer_check:
+            self._next_peer_check = now + 0.1
+            lost = self.peers.check(now, self.sim.t, advancing=self.state == "running")
+            if lost is not None:
+                self._fail(lost, "peers")
+                return
         if (self.mode == "lockstep" and self.state in ("running", "paused") and self.gate.expected is not None
                 and self.gate.missing()):      # (paused with every input there is no timeout)
             opened = self.gate.opened_at
@@ -470,6 +488,7 @@ class DynamicsNode(Node):
         self.state = "paused" if self.paused else "running"
         self._wall_start = time.monotonic()
         self.get_logger().info(f"peers matched; {'paused at' if self.paused else 'running from'} t = 0")
+        self.peers.started()
         self._diagnostics(None, 0, force=True)
         if self.mode == "lockstep":     # realtime: the run loop makes every exchange
             self._request()
@@ -480,6 +499,7 @@ class DynamicsNode(Node):
             return
         self.state = "finished"
         self.failure = None
+        self.end_reason = why
         self._wall_end = time.monotonic()
         self._diagnostics(None, self.sim.t_ns, force=True)
         self.get_logger().info(f"{why} at t = {self.sim.t:g} s")
@@ -490,6 +510,7 @@ class DynamicsNode(Node):
             return
         self.state = "failed"
         self.failure = why
+        self.end_reason = why
         self.exit_code = EXIT_ABORTED
         self._wall_end = time.monotonic()
         self.get_logger().error(why)
@@ -606,7 +627,8 @@ class DynamicsNode(Node):
                 "exchanges": self.sim.k, "sim_seconds": self.sim.t, "wall_seconds": wall,
                 "sim_per_wall": (self.sim.t / wall) if wall else None, "setup_seconds": self.setup_seconds,
                 "published": {TOPICS[k]: n for k, n in self.published.items()},
-                "stale_inputs": self.stale_total, "overruns": self.overruns, "exit_code": self.exit_code}
+                "stale_inputs": self.stale_total, "overruns": self.overruns, "exit_code": self.exit_code,
+                "end_reason": self.end_reason, "peer_events": self.peers.events}
 
 
 class _DoneEvent(threading.Event):

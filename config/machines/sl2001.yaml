@@ -96,6 +96,16 @@ parameters:
   Ksr: 25700.0                # rear strut spring (N/m), p12-p13
   Csr: 1100.0                 # rear strut damper (N s/m)
   r_sprld0: 1540.0            # rear strut force at its nominal length 0.370 m (N)
+  # --- travel between the stops, from the nominal position, compression positive.
+  #     ESTIMATED (neither the thesis nor the json data give it): a sports fork's
+  #     ~120 mm and a strut's ~65 mm stroke with the usual static sag.  SL2001 has no
+  #     stop force, so beyond these the model is no longer the machine: a graph run
+  #     stops there (suspension_at_limit 1) or only warns (0); cycle_sim/travel_limits.py.
+  fork_top_out_m: -0.040
+  fork_bottom_m: 0.080
+  strut_top_out_m: -0.020
+  strut_bottom_m: 0.045
+  suspension_at_limit: 1.0
   # --- tyre carcass (json suspension)
   Ktf: 115000.0               # front radial stiffness (N/m)
   Ktr: 170000.0               # rear radial stiffness (N/m)
@@ -260,8 +270,10 @@ forces:
   - {name: front_wheel_torque, type: body_torque, body1: front_wheel, body2: front_suspension,
      axis_body: front_suspension, axis: -y, input: front_wheel_torque}
   # Suspension travels, compression positive, for the outputs.
-  - {name: front_travel, type: travel_output, joint: fork, gain: -1.0}
-  - {name: rear_travel, type: travel_output, body1: swing_arm, point1: p12, body2: main_frame, point2: p13, gain: -1.0}
+  - {name: front_travel, type: travel_output, joint: fork, gain: -1.0,
+     limits: [fork_top_out_m, fork_bottom_m], at_limit: suspension_at_limit}
+  - {name: rear_travel, type: travel_output, body1: swing_arm, point1: p12, body2: main_frame, point2: p13, gain: -1.0,
+     limits: [strut_top_out_m, strut_bottom_m], at_limit: suspension_at_limit}
 
 tyres:
   - name: rear

@@ -199,6 +199,13 @@ class TravelOutput:
     body points, travel = gain * (length - nominal length).  With gain -1 a
     fork whose coordinate is positive in extension, or a strut, reports
     compression as positive.
+
+    ``limits: [top_out_m, bottom_m]`` (optional) declares the travel between
+    the stops (the same travel, compression positive); the graph reports a
+    suspension outside it (cycle_sim/travel_limits.py): WARN and continue, or
+    with ``at_limit`` != 0 a clean stop naming the suspension, the travel and
+    the time.  Nothing here acts on the dynamics: a machine whose stops are
+    modelled as forces (the monoshock's fifth-power stops) continues on them.
     """
     name: str
     gain: float
@@ -208,6 +215,8 @@ class TravelOutput:
     body2: int | None = None
     point2: np.ndarray | None = None
     length0: float = 0.0
+    limits: tuple | None = None      # (top-out travel, bottoming travel), m
+    stop_at_limit: bool = False
     output_names: list = field(default_factory=list)
 
     def __post_init__(self):
@@ -308,17 +317,28 @@ def parse_force(ctx, model, index_of, spec, key):
                                 ctx.number(spec.get("free_length", nominal), key + ".free_length", positive=True),
                                 num("preload", 0.0))
     if ftype == "travel_output":
-        _check_keys(spec, {"type", "name", "joint", "body1", "point1", "body2", "point2", "gain", "notes"}, where)
+        _check_keys(spec, {"type", "name", "joint", "body1", "point1", "body2", "point2", "gain", "limits", "at_limit",
+                           "notes"}, where)
         gain = num("gain", 1.0)
+        limits = None
+        if "limits" in spec:
+            lim = spec["limits"]
+            if not isinstance(lim, (list, tuple)) or len(lim) != 2:
+                raise ConfigError(f"{where}.limits: expected [top_out_m, bottom_m], got {lim!r}")
+            limits = (ctx.number(lim[0], f"{key}.limits[0]"), ctx.number(lim[1], f"{key}.limits[1]"))
+            if not limits[0] < 0.0 < limits[1]:
+                raise ConfigError(f"{where}.limits: expected top_out_m < 0 < bottom_m (travel from the nominal "
+                                  f"position, compression positive), got {list(limits)}")
+        stop = bool(num("at_limit", 0.0)) if "at_limit" in spec else False
         if "joint" in spec:
             if any(k in spec for k in ("body1", "point1", "body2", "point2")):
                 raise ConfigError(f"{where}: a travel_output takes either 'joint' or 'body1/point1/body2/point2', not both")
-            return TravelOutput(name, gain, coord=coord("joint"))
+            return TravelOutput(name, gain, coord=coord("joint"), limits=limits, stop_at_limit=stop)
         b1, b2 = body("body1"), body("body2")
         p1 = ctx.vector(_require(spec, "point1", where), key + ".point1")
         p2 = ctx.vector(_require(spec, "point2", where), key + ".point2")
         return TravelOutput(name, gain, body1=b1, point1=p1, body2=b2, point2=p2,
-                            length0=float(np.linalg.norm(p2 - p1)))
+                            length0=float(np.linalg.norm(p2 - p1)), limits=limits, stop_at_limit=stop)
     if ftype in FORCE_TYPES:
         return FORCE_TYPES[ftype](ctx, model, index_of, spec, key)
     raise ConfigError(f"{where}.type: unknown force element type {ftype!r}; expected gravity, joint_spring_damper, joint_torque, body_point_force, body_torque, aerodynamic, line_spring_damper, travel_output or {', '.join(sorted(FORCE_TYPES))}")

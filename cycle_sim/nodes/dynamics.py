@@ -72,6 +72,7 @@ from cycle_sim.nodes.common import (CLOCK_QOS, EXIT_ABORTED, EXIT_OK, LATCHED_QO
 from cycle_sim.nodes.peers import PeerMonitor
 from cycle_sim.simulator import (ERROR, OK, WARN, InitialCondition, LockstepGate, Simulator, Status,
                                  balance_status, build_model, initial_state, pin_rhs_path, tyre_statuses)
+from cycle_sim.travel_limits import TravelMonitor
 
 MODES = ("lockstep", "realtime")
 TOPICS = {
@@ -222,6 +223,8 @@ class DynamicsNode(Node):
                                  p["lockstep_timeout_s"])
         self._next_peer_check = 0.0
         self.end_reason: Optional[str] = None
+        self.travel = TravelMonitor.for_model(self.model)     # suspensions against their stops
+        self._travel_stop: Optional[str] = None
         self._srvs = [self.create_service(Trigger, "~/" + name, cb) for name, cb in
                       (("pause", self._srv_pause), ("resume", self._srv_resume), ("step", self._srv_step),
                        ("reset", self._srv_reset))]
@@ -398,6 +401,7 @@ class DynamicsNode(Node):
         statuses = [self._run_status()]
         if outputs is not None:
             statuses += tyre_statuses(self.model, outputs)
+            statuses += self._travel_statuses(outputs)
         if self._rest_status is not None:
             statuses.append(self._rest_status)
         if self.peers.status() is not None:
@@ -416,6 +420,18 @@ class DynamicsNode(Node):
         self._publish("diagnostics", {"header": cdr.header(t_ns), "status": [
             {"level": s.level, "name": f"cycle_sim/{s.name}", "message": s.message, "hardware_id": self.model.name,
              "values": [{"key": k, "value": v} for k, v in s.values.items()]} for s in statuses]})
+        if self._travel_stop is not None:
+            why, self._travel_stop = self._travel_stop, None
+            self._fail(why, "suspension")
+
+    def _travel_statuses(self, outputs: Dict[str, Any]) -> List[Status]:
+        """cycle_sim/suspension/<name> (cycle_sim/travel_limits.py); a stop is made after publishing."""
+        rows, stop, events = self.travel.update(outputs, self.sim.t)
+        for event in events:
+            self.get_logger().warning(event)
+        if stop is not None and self.state not in ("finished", "failed"):
+            self._travel_stop = stop
+        return [Status(*row) for row in rows]
 
     # ------------------------------------------------------------------ start / stop
     def _peers_ready(self) -> Optional[str]:

@@ -1,0 +1,88 @@
+"""Suspension travel against its stops (issue 10): which suspension bottomed or
+topped out, when, and what the run does about it.
+
+A machine declares the travel between the stops on its ``travel_output``
+elements (``limits: [top_out_m, bottom_m]``, compression positive, from the
+nominal position; ``at_limit``: 0 warn, 1 stop).  Per exchange the dynamics
+node turns the travel outputs into one status per limited suspension,
+``cycle_sim/suspension/<name>`` on /cycle/diagnostics:
+
+* OK "within travel" (values: travel, limits, the extremes reached so far);
+* WARN "bottomed" / "topped out" with the travel and the time, while outside;
+  afterwards OK again, with the count of excursions kept in the values;
+* with ``at_limit`` != 0: the run stops cleanly at the first excursion
+  (ERROR naming the suspension, travel, limit and time; exit code 1) — used
+  by SL2001, which has no stop force, so beyond its travel it is no longer
+  the machine.  A machine whose stops are force elements (the monoshock's
+  fifth-power stops) sets ``at_limit: 0`` and continues on them.
+
+Pure Python (no ROS): the node only publishes what this computes.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Dict, List, Mapping, Optional, Tuple
+
+import numpy as np
+
+OK, WARN, ERROR = 0, 1, 2
+
+
+@dataclass
+class _Track:
+    name: str
+    key: str                  # the travel output, m
+    lo: float
+    hi: float
+    stop: bool
+    outside: int = 0          # -1 topped out, +1 bottomed, 0 within
+    excursions: int = 0
+    min_seen: float = float("inf")
+    max_seen: float = float("-inf")
+    first: Optional[Tuple[float, str, float]] = None    # (t, what, travel)
+
+
+@dataclass
+class TravelMonitor:
+    tracks: List[_Track] = field(default_factory=list)
+
+    @classmethod
+    def for_model(cls, model) -> "TravelMonitor":
+        tracks = [_Track(f.name, f.output_names[0], float(f.limits[0]), float(f.limits[1]), bool(f.stop_at_limit))
+                  for f in model.forces if getattr(f, "limits", None) is not None]
+        return cls(tracks)
+
+    def update(self, outputs: Mapping[str, object], t_s: float) -> Tuple[List[tuple], Optional[str], List[str]]:
+        """(statuses as (name, level, message, values), stop reason or None, new event messages)."""
+        statuses, events, stop = [], [], None
+        for tr in self.tracks:
+            if tr.key not in outputs:
+                continue
+            x = float(np.real(outputs[tr.key]))
+            tr.min_seen, tr.max_seen = min(tr.min_seen, x), max(tr.max_seen, x)
+            now = 1 if x >= tr.hi else -1 if x <= tr.lo else 0
+            what = {1: "bottomed", -1: "topped out"}.get(now)
+            if now and now != tr.outside:
+                tr.excursions += 1
+                limit = tr.hi if now > 0 else tr.lo
+                msg = (f"{tr.name} {what} at t = {t_s:.6g} s: travel {x * 1e3:.1f} mm "
+                       f"{'>=' if now > 0 else '<='} its stop at {limit * 1e3:.1f} mm")
+                events.append(msg)
+                if tr.first is None:
+                    tr.first = (t_s, what, x)
+                if tr.stop and stop is None:
+                    stop = (f"suspension {msg}; the machine has no stop force, so the run stops here "
+                            "(at_limit 0 on its travel_output, e.g. an override of the parameter it names, continues with a "
+                            "warning)")
+            tr.outside = now
+            values = {"travel_m": f"{x:.6g}", "limits_m": f"{tr.lo:g} {tr.hi:g}",
+                      "min_m": f"{tr.min_seen:.6g}", "max_m": f"{tr.max_seen:.6g}",
+                      "excursions": str(tr.excursions)}
+            if now:
+                statuses.append((f"suspension/{tr.name}", WARN, f"{what}: travel {x * 1e3:.1f} mm at t = "
+                                 f"{t_s:.6g} s (stops {tr.lo * 1e3:g} / {tr.hi * 1e3:g} mm)", values))
+            else:
+                statuses.append((f"suspension/{tr.name}", OK, "within travel" + (
+                    f" ({tr.excursions} excursion(s), first: {tr.first[1]} at t = {tr.first[0]:.6g} s)"
+                    if tr.excursions else ""), values))
+        return statuses, stop, events

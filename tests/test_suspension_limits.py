@@ -1,0 +1,96 @@
+"""Suspensions against their stops (issue 10): SL2001 declares its travel between the
+stops (estimated, config/machines/sl2001.yaml) on its travel outputs; a 10 cm road
+bump at 13 m/s bottoms the fork.  The graph (real nodes, one process, real MCAP)
+reports it on /cycle/diagnostics (cycle_sim/suspension/<name>) and, SL2001 having no
+stop force, stops cleanly naming the suspension, travel and time; with the machine's
+at_limit parameter overridden to 0 it warns and continues."""
+from __future__ import annotations
+
+import copy
+import os
+import random
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from cycle_sim.errors import ConfigError
+from cycle_sim.model.machine import build_model
+from cycle_sim.travel_limits import OK, WARN, TravelMonitor
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", RMW_IMPLEMENTATION="rmw_fastrtps_cpp",
+           ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 200)), PYTHONUNBUFFERED="1")
+BUMP = {"name": "bump", "machine": "sl2001", "initial": {"speed": 13.0, "kind": "straight"}, "duration": 1.5,
+        "dt": 0.002, "exchange_period": 0.01, "controller": {"speed": {}, "lean": {"roll_ref": 0.0}},
+        "road": {"type": "bump", "height": 0.10, "length": 0.5, "start": 5.0}}
+
+
+def run(tmp_path, **patch):
+    data = dict(copy.deepcopy(BUMP), **patch)
+    sc = tmp_path / "bump.yaml"
+    sc.write_text(yaml.safe_dump(data))
+    bag = tmp_path / "bag"
+    proc = subprocess.run([sys.executable, "-m", "cycle_sim.cli", "run", str(sc), "--bag", str(bag)], cwd=tmp_path,
+                          env=ENV, capture_output=True, text=True, timeout=300)
+    return proc, bag
+
+
+def statuses(bag):
+    from cycle_sim.bag import BagReader
+    out = []
+    for _, _, m in BagReader(bag, strict=True).messages(["/cycle/diagnostics"]):
+        for s in m.status:
+            lv = s.level if isinstance(s.level, int) else int.from_bytes(bytes(s.level), "little")
+            out.append((s.name, lv, s.message))
+    return out
+
+
+def test_travel_monitor_reports_each_excursion():
+    model = build_model(yaml.safe_load((ROOT / "config" / "machines" / "sl2001.yaml").read_text()), source="sl2001")
+    mon = TravelMonitor.for_model(model)
+    assert [(t.name, t.lo, t.hi, t.stop) for t in mon.tracks] == [
+        ("front_travel", -0.04, 0.08, True), ("rear_travel", -0.02, 0.045, True)]
+    rows, stop, events = mon.update({"front_travel_m": 0.01, "rear_travel_m": 0.0}, 0.1)
+    assert [r[1] for r in rows] == [OK, OK] and stop is None and not events
+    rows, stop, events = mon.update({"front_travel_m": 0.09, "rear_travel_m": -0.03}, 0.2)
+    assert [r[1] for r in rows] == [WARN, WARN]
+    assert events == ["front_travel bottomed at t = 0.2 s: travel 90.0 mm >= its stop at 80.0 mm",
+                      "rear_travel topped out at t = 0.2 s: travel -30.0 mm <= its stop at -20.0 mm"]
+    assert stop.startswith("suspension front_travel bottomed at t = 0.2 s")
+    rows, stop, events = mon.update({"front_travel_m": 0.095, "rear_travel_m": 0.0}, 0.21)
+    assert not events and stop is None                       # still out: one excursion, reported once
+
+
+@pytest.mark.parametrize("limits, message", [
+    ([0.01, 0.08], "expected top_out_m < 0 < bottom_m"), ([-0.04], "expected [top_out_m, bottom_m]"),
+    (["x", 0.08], "limits[0]"),
+])
+def test_bad_limits_are_one_line_errors(limits, message):
+    desc = yaml.safe_load((ROOT / "config" / "machines" / "sl2001.yaml").read_text())
+    for f in desc["forces"]:
+        if f.get("name") == "front_travel":
+            f["limits"] = limits
+    with pytest.raises(ConfigError) as err:
+        build_model(desc, source="m.yaml")
+    assert message in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("patch", [{}, {"overrides": {"suspension_at_limit": 0.0}}])
+def test_bump_bottoms_the_fork(tmp_path, patch):
+    proc, bag = run(tmp_path, **patch)
+    diags = statuses(bag)
+    front = [d for d in diags if d[0] == "cycle_sim/suspension/front_travel"]
+    assert any(lv == WARN and d.startswith("bottomed: travel") for _, lv, d in front)
+    assert "front_travel bottomed at t = " in proc.stderr
+    if not patch:          # no stop force: a clean stop, exit 1, the reason named
+        assert proc.returncode == 1, proc.stderr[-2000:]
+        assert "dynamics: error: suspension front_travel bottomed at t = " in proc.stderr
+        last = [d for d in diags if d[0] == "cycle_sim/suspension"]
+        assert last and last[-1][1] == 2 and "no stop force" in last[-1][2]
+    else:                  # warn and continue: the run completes, the status goes back to OK
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert front[-1][1] == OK and "excursion(s), first: bottomed at t = " in front[-1][2]
+    assert "Traceback" not in proc.stderr

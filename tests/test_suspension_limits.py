@@ -1,5 +1,5 @@
 """Suspensions against their stops (issue 10): SL2001 declares its travel between the
-stops (estimated, config/machines/sl2001.yaml) on its travel outputs; a 10 cm road
+stops (estimated, config/machines/sl2001.yaml) on its travel outputs; a 15 cm road
 bump at 13 m/s bottoms the fork.  The graph (real nodes, one process, real MCAP)
 reports it on /cycle/diagnostics (cycle_sim/suspension/<name>) and, SL2001 having no
 stop force, stops cleanly naming the suspension, travel and time; with the machine's
@@ -25,7 +25,7 @@ ENV = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", RMW_IMPLEMENTA
            ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 200)), PYTHONUNBUFFERED="1")
 BUMP = {"name": "bump", "machine": "sl2001", "initial": {"speed": 13.0, "kind": "straight"}, "duration": 1.5,
         "dt": 0.002, "exchange_period": 0.01, "controller": {"speed": {}, "lean": {"roll_ref": 0.0}},
-        "road": {"type": "bump", "height": 0.10, "length": 0.5, "start": 5.0}}
+        "road": {"type": "bump", "height": 0.15, "length": 0.5, "start": 5.0}}
 
 
 def run(tmp_path, **patch):
@@ -52,15 +52,15 @@ def test_travel_monitor_reports_each_excursion():
     model = build_model(yaml.safe_load((ROOT / "config" / "machines" / "sl2001.yaml").read_text()), source="sl2001")
     mon = TravelMonitor.for_model(model)
     assert [(t.name, t.lo, t.hi, t.stop) for t in mon.tracks] == [
-        ("front_travel", -0.04, 0.08, True), ("rear_travel", -0.02, 0.045, True)]
+        ("front_travel", -0.055, 0.115, True), ("rear_travel", -0.035, 0.09, True)]
     rows, stop, events = mon.update({"front_travel_m": 0.01, "rear_travel_m": 0.0}, 0.1)
     assert [r[1] for r in rows] == [OK, OK] and stop is None and not events
-    rows, stop, events = mon.update({"front_travel_m": 0.09, "rear_travel_m": -0.03}, 0.2)
+    rows, stop, events = mon.update({"front_travel_m": 0.12, "rear_travel_m": -0.04}, 0.2)
     assert [r[1] for r in rows] == [WARN, WARN]
-    assert events == ["front_travel bottomed at t = 0.2 s: travel 90.0 mm >= its stop at 80.0 mm",
-                      "rear_travel topped out at t = 0.2 s: travel -30.0 mm <= its stop at -20.0 mm"]
+    assert events == ["front_travel bottomed at t = 0.2 s: travel 120.0 mm >= its stop at 115.0 mm",
+                      "rear_travel topped out at t = 0.2 s: travel -40.0 mm <= its stop at -35.0 mm"]
     assert stop.startswith("suspension front_travel bottomed at t = 0.2 s")
-    rows, stop, events = mon.update({"front_travel_m": 0.095, "rear_travel_m": 0.0}, 0.21)
+    rows, stop, events = mon.update({"front_travel_m": 0.125, "rear_travel_m": 0.0}, 0.21)
     assert not events and stop is None                       # still out: one excursion, reported once
 
 

@@ -97,14 +97,17 @@ parameters:
   Csr: 1100.0                 # rear strut damper (N s/m)
   r_sprld0: 1540.0            # rear strut force at its nominal length 0.370 m (N)
   # --- travel between the stops, from the nominal position, compression positive.
-  #     ESTIMATED (neither the thesis nor the json data give it): a sports fork's
-  #     ~120 mm and a strut's ~65 mm stroke with the usual static sag.  SL2001 has no
-  #     stop force, so beyond these the model is no longer the machine: a graph run
-  #     stops there (suspension_at_limit 1) or only warns (0); cycle_sim/travel_limits.py.
-  fork_top_out_m: -0.040
-  fork_bottom_m: 0.080
-  strut_top_out_m: -0.020
-  strut_bottom_m: 0.045
+  #     ESTIMATED (neither the thesis nor the json data give it), wide enough for every
+  #     manoeuvre of chapters 7-8, which never reach a stop: the 2.5 m/s^2 braking runs
+  #     compress the soft linear fork by up to 99 mm, aerodynamic lift at 70 m/s extends
+  #     it by 46 mm (a real sports fork has ~120 mm in all); rear: the strut acts at the
+  #     axle (p12), about 125 mm of wheel travel.  SL2001 has no stop force, so beyond
+  #     these the model is no longer the machine: a graph run stops there
+  #     (suspension_at_limit 1) or only warns (0); cycle_sim/travel_limits.py.
+  fork_top_out_m: -0.055
+  fork_bottom_m: 0.115
+  strut_top_out_m: -0.035
+  strut_bottom_m: 0.090
   suspension_at_limit: 1.0
   # --- tyre carcass (json suspension)
   Ktf: 115000.0               # front radial stiffness (N/m)

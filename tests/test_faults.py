@@ -261,12 +261,18 @@ def test_recorder_killed_bag_is_repaired_and_readable(tmp_path):
     run.assert_no_orphans()
 
 
-def test_dynamics_killed_leaves_a_closed_bag(tmp_path):
+@pytest.mark.parametrize("sig, code", [(signal.SIGKILL, 1), (signal.SIGTERM, 130)])
+def test_dynamics_killed_leaves_a_closed_bag(tmp_path, sig, code):
+    """SIGKILL: no final diagnostic, exit 1; SIGTERM: a clean finish that the launcher did not
+    ask for, exit 130 (interrupted).  Either way the others stop and the bag is closed."""
     run = Run(tmp_path)
     run.started()
-    run.kill("dynamics", signal.SIGKILL)
-    assert run.finish() == 1
-    assert "the dynamics node" in run.stderr and "killed by SIGKILL" in run.stderr
+    run.kill("dynamics", sig)
+    assert run.finish() == code, run.stderr[-3000:]
+    if sig == signal.SIGKILL:
+        assert "the dynamics node" in run.stderr and "killed by SIGKILL" in run.stderr
+    else:
+        assert run.summary["dynamics"]["end_reason"] == "stopped by request"
     assert run.summary["exit_codes"]["recorder"] == 0
     assert_bag_readable(run.bag)
     run.assert_no_orphans()

@@ -387,43 +387,44 @@ class RoadSurface:
         self.reset()
 
     def reset(self) -> None:
-        self._s: Optional[np.ndarray] = None
-        self._last: Optional[np.ndarray] = None
+        self._s: Optional[list] = None        # path coordinate of each point so far
+        self._last: Optional[list] = None     # and where it was
         self._t_ns: Optional[int] = None
 
     def coordinates(self, points: np.ndarray, directions: np.ndarray,
                     t_ns: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray]:
         """Road coordinate s (n,) and horizontal unit tangent (n, 2) of each point."""
-        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        # scalar math per point: a handful of contacts per exchange, where numpy's
+        # per-call overhead would dominate
+        pts = np.asarray(points, dtype=float).reshape(-1, 3).tolist()
+        dirs = np.asarray(directions, dtype=float).reshape(-1, 3).tolist()
         if t_ns is not None and self._t_ns is not None and t_ns < self._t_ns:
             self.reset()           # the simulation was reset: time went back
         if self._s is not None and len(self._s) != len(pts):
             self.reset()
-        dirs = np.asarray(directions, dtype=float).reshape(-1, 3)[:, :2]
-        norm = np.hypot(dirs[:, 0], dirs[:, 1])[:, None]      # (hypot, not linalg.norm: called per exchange)
-        ok = norm > 1e-12
-        tangent = np.where(ok, dirs / np.where(ok, norm, 1.0), [[1.0, 0.0]])
         if self.coordinate == "x":
-            s = pts[:, 0].copy()
-            tangent = np.tile([1.0, 0.0], (len(pts), 1))
+            s = [p[0] for p in pts]
+            tangent = [(1.0, 0.0)] * len(pts)
         else:
+            tangent = []
+            for dx, dy, _ in dirs:
+                norm = math.hypot(dx, dy)
+                tangent.append((dx / norm, dy / norm) if norm > 1e-12 else (1.0, 0.0))
             if self._s is None:
-                s = pts[:, 0].copy()
+                s = [p[0] for p in pts]
             else:
-                d = pts[:, :2] - self._last[:, :2]
-                s = self._s + np.hypot(d[:, 0], d[:, 1])
-            self._s, self._last = s, pts.copy()
+                s = [s0 + math.hypot(p[0] - q[0], p[1] - q[1]) for s0, p, q in zip(self._s, pts, self._last)]
+            self._s, self._last = s, pts
         if t_ns is not None:
             self._t_ns = t_ns
-        return s, tangent
+        return np.array(s, dtype=float), np.array(tangent, dtype=float).reshape(-1, 2)
 
     def query(self, points, directions, t_ns: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray]:
         s, tangent = self.coordinates(points, directions, t_ns)
         h = np.asarray(self.profile.height(s), dtype=float).reshape(-1)
         dh = np.asarray(self.profile.slope(s), dtype=float).reshape(-1)
-        normals = np.empty((len(dh), 3))
-        normals[:, 0] = -dh * tangent[:, 0]
-        normals[:, 1] = -dh * tangent[:, 1]
-        normals[:, 2] = 1.0
-        normals /= np.sqrt(1.0 + dh * dh)[:, None]      # |(-dh t, 1)| with |t| = 1
-        return h, normals
+        normals = []
+        for d, (tx, ty) in zip(dh.tolist(), tangent.tolist()):
+            k = 1.0 / math.sqrt(1.0 + d * d)         # |(-dh t, 1)| with |t| = 1
+            normals.append((-d * tx * k, -d * ty * k, k))
+        return h, np.array(normals, dtype=float).reshape(-1, 3)

@@ -129,6 +129,8 @@ class Scenario:
             "fast": self.fast,
             "wait_for_cmd": self.controller is not None, "wait_for_road": True,
             "expect_recorder": bool(expect_recorder and bag_dir is not None),
+            "recorded_inputs": ",".join(k for k, t in (("cmd", "/cycle/cmd"), ("road", "/road/contact_surface"))
+                                        if t in self.record_topics),
         }
         if self.overrides:
             dyn["overrides"] = [f"{k}={v!r}" for k, v in self.overrides.items()]

@@ -31,7 +31,9 @@ integration, false: numpy, the reference; either is bit-for-bit
 reproducible), duration (s, 0 = until stopped),
 realtime_factor, lockstep_timeout_s, start_timeout_s, settle_s,
 wait_for_cmd, wait_for_road, expect_recorder (wait until a recorder has
-subscribed to every topic before the first exchange), start_paused,
+subscribed to every topic before the first exchange), recorded_inputs
+(default "cmd,road": with expect_recorder, also wait for a recorder on
+/cycle/cmd and /road/contact_surface), start_paused,
 paused_clock_hz, diagnostics_period_s (sim time), markers_period_s (sim time
 between /cycle/markers, visualization_msgs/MarkerArray; 0 = none),
 odometry_period_s (sim time between /cycle/odom + /cycle/joint_states, at
@@ -112,6 +114,7 @@ DEFAULTS: Dict[str, Any] = {
     "wait_for_cmd": True,
     "wait_for_road": True,
     "expect_recorder": False,
+    "recorded_inputs": "cmd,road",
     "start_paused": False,
     "paused_clock_hz": 10.0,
     "diagnostics_period_s": 0.1,
@@ -152,6 +155,10 @@ class DynamicsNode(Node):
                     "diagnostics_period_s", "markers_period_s", "odometry_period_s"):
             if not math.isfinite(p[key]) or p[key] < 0:
                 raise ConfigError(f"dynamics parameter {key}={p[key]}: expected a number >= 0")
+        self._recorded_inputs = [k.strip() for k in p["recorded_inputs"].split(",") if k.strip()]
+        if any(k not in ("cmd", "road") for k in self._recorded_inputs):
+            raise ConfigError(f"dynamics parameter recorded_inputs={p['recorded_inputs']!r}: expected a comma-"
+                              "separated subset of cmd, road")
         if not (math.isfinite(p["realtime_factor"]) and p["realtime_factor"] > 0):
             raise ConfigError(f"dynamics parameter realtime_factor={p['realtime_factor']}: expected > 0")
         if p["lockstep_timeout_s"] <= 0:
@@ -444,6 +451,11 @@ class DynamicsNode(Node):
             need["contacts"] += 1
         missing = [f"{TOPICS[k]} ({self._pubs[k].get_subscription_count()}/{n} subscribers)"
                    for k, n in need.items() if self._pubs[k].get_subscription_count() < n]
+        # the peers' answers are recorded too: the recorder must be on those topics
+        # before t = 0 (it discovers topics periodically, the settle time may be shorter)
+        for kind in (self._recorded_inputs if rec else ()):
+            if kind in self.gate.required and self.count_subscribers(TOPICS[kind]) < 2:
+                missing.append(f"{TOPICS[kind]} (no recorder subscribed)")
         for kind, sub in zip(("cmd", "road"), self._subs):
             if kind in self.gate.required and sub.get_publisher_count() < 1:
                 missing.append(f"{TOPICS[kind]} (no publisher)")

@@ -20,7 +20,6 @@ from __future__ import annotations
 import sys
 from typing import Any, Dict, List, Optional
 
-import numpy as np
 from geometry_msgs.msg import PoseArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -78,13 +77,13 @@ class RoadNode(Node):
         except cdr.CdrError as err:
             self.get_logger().error(f"{CONTACTS_TOPIC}: {err}; ignored")
             return
-        points = p[:, :3]
-        qx, qy, qz, qw = p[:, 3], p[:, 4], p[:, 5], p[:, 6]
+        rows = p.tolist()
         # the contact frame's x axis (heading): first column of its rotation matrix
-        heading = np.column_stack([1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qz * qw), 2 * (qx * qz - qy * qw)])
-        heights, normals = self.surface.query(points, heading, t_ns)
-        poses = [((points[i, 0], points[i, 1], heights[i]), frames.quaternion_z_to(normals[i]))
-                 for i in range(len(points))]
+        heading = [(1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qz * qw), 2 * (qx * qz - qy * qw))
+                   for _, _, _, qx, qy, qz, qw in rows]
+        heights, normals = self.surface.query(p[:, :3], heading, t_ns)
+        poses = [((r[0], r[1], h), frames.quaternion_z_to(n)) for r, h, n in zip(rows, heights.tolist(),
+                                                                                  normals.tolist())]
         # serialized deterministically (nodes/cdr.py); the same stamp as the request
         self._pub.publish(cdr.pose_array_bytes(t_ns, frame_id, poses))
         self.answered += 1

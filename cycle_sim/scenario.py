@@ -12,6 +12,8 @@ Keys (SI units, angles in rad; ``roll_deg`` may replace ``roll``)::
       roll: 0.0                       # rad (or roll_deg); != 0 -> steady-cornering trim
       kind: auto                      # auto | straight | trim
       perturb: {steer: 1.0e-4}        # state offsets after the start (REP-103 signs)
+      acceleration: -2.5              # start quasi-steady braking (m/s^2; thesis 7.2), optional
+      brake_split: 0.9                # its front share of the brake torque (thesis 5.1.2), optional
     duration: 2.0                     # s of simulated time (> 0)
     mode: lockstep                    # lockstep | realtime
     dt: 0.002                         # RK4 step, s
@@ -136,6 +138,10 @@ class Scenario:
             dyn["overrides"] = [f"{k}={v!r}" for k, v in self.overrides.items()]
         if ic.perturb:
             dyn["perturb"] = [f"{k}={v!r}" for k, v in ic.perturb.items()]
+        if ic.acceleration:
+            dyn["initial_acceleration"] = ic.acceleration
+        if ic.brake_split is not None:
+            dyn["initial_brake_split"] = ic.brake_split
         out: Dict[str, Dict[str, Any]] = {"dynamics": dyn}
         if self.controller is not None:
             ctl: Dict[str, Any] = {}
@@ -185,9 +191,10 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<scenario>", defa
     init = data["initial"]
     if not isinstance(init, Mapping):
         raise ConfigError(f"{where}: initial: expected a mapping with speed (and roll, kind, perturb)")
-    bad = sorted(set(init) - {"speed", "roll", "roll_deg", "kind", "perturb"})
+    bad = sorted(set(init) - {"speed", "roll", "roll_deg", "kind", "perturb", "acceleration", "brake_split"})
     if bad:
-        raise ConfigError(f"{where}: initial: unknown key(s) {bad}; expected speed, roll or roll_deg, kind, perturb")
+        raise ConfigError(f"{where}: initial: unknown key(s) {bad}; expected speed, roll or roll_deg, kind, perturb, "
+                          "acceleration, brake_split")
     if "speed" not in init:
         raise ConfigError(f"{where}: initial.speed: missing (m/s)")
     if "roll" in init and "roll_deg" in init:
@@ -201,7 +208,10 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<scenario>", defa
     if not isinstance(perturb, Mapping):
         raise ConfigError(f"{where}: initial.perturb: expected a mapping state -> offset")
     perturb = {str(k): _number(v, f"{where}: initial.perturb.{k}") for k, v in perturb.items()}
-    ic = InitialCondition(_number(init["speed"], f"{where}: initial.speed"), roll, kind, perturb)
+    ic = InitialCondition(_number(init["speed"], f"{where}: initial.speed"), roll, kind, perturb,
+                          _number(init.get("acceleration", 0.0), f"{where}: initial.acceleration"),
+                          _number(init["brake_split"], f"{where}: initial.brake_split")
+                          if init.get("brake_split") is not None else None)
     try:
         ic.validate()
     except ConfigError as err:

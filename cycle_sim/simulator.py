@@ -57,11 +57,19 @@ class InitialCondition:
     (cycle_analysis.trim); 'auto' = trim if roll != 0 else straight.
     ``perturb``: offsets added to named states after that (rad, m, m/s; the
     topics' REP-103 signs, e.g. {'steer': 1e-4} as thesis figure 7.7).
+    ``acceleration`` (m/s^2, braking < 0): start in the quasi-steady
+    accelerating state instead (thesis 7.2: the frozen-time operating point,
+    a trim with the forward speed and wheel spins growing at that rate), the
+    drive/brake torque shared by ``brake_split`` (thesis 5.1.2; None: drive
+    on the rear wheel only), so that a speed controller with the same
+    acceleration continues it from t = 0 without a transient.
     """
     speed: float
     roll: float = 0.0
     kind: str = "auto"
     perturb: Dict[str, float] = field(default_factory=dict)
+    acceleration: float = 0.0
+    brake_split: Optional[float] = None
 
     def validate(self) -> None:
         if not math.isfinite(self.speed):
@@ -75,6 +83,14 @@ class InitialCondition:
         for name, value in self.perturb.items():
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
                 raise ConfigError(f"initial.perturb.{name}: expected a finite number, got {value!r}")
+        if not math.isfinite(self.acceleration):
+            raise ConfigError(f"initial.acceleration: expected a finite number (m/s^2), got {self.acceleration}")
+        if self.brake_split is not None and not 0.0 <= self.brake_split <= 1.0:
+            raise ConfigError(f"initial.brake_split: expected 0 <= lambda <= 1 (front share of braking), "
+                              f"got {self.brake_split}")
+        if self.acceleration and self.speed <= 0:
+            raise ConfigError(f"initial.acceleration: a quasi-steady accelerating start needs speed > 0, "
+                              f"got {self.speed}")
 
 
 def build_model(machine: Any, speed: float, overrides: Optional[Mapping[str, float]] = None):
@@ -88,13 +104,15 @@ def initial_state(model, ic: InitialCondition) -> Tuple[np.ndarray, np.ndarray, 
     """(x0, inputs0, info) of an initial condition; info says what was solved."""
     ic.validate()
     info: Dict[str, Any] = {"kind": ic.kind, "speed": float(ic.speed), "roll": float(ic.roll)}
-    if ic.kind == "trim" or (ic.kind == "auto" and ic.roll != 0.0):
+    if ic.kind == "trim" or (ic.kind == "auto" and ic.roll != 0.0) or ic.acceleration:
         from cycle_analysis.trim import trim
 
-        tr = trim(model, ic.speed, ic.roll)
+        tr = trim(model, ic.speed, ic.roll, acceleration=ic.acceleration, brake_split=ic.brake_split)
         x0, u0 = np.array(tr.x, float), np.array(tr.inputs, float)
         info.update(kind="trim", trim_residual=float(tr.residual), trim_iterations=int(tr.iterations),
                     yaw_rate=float(tr.yaw_rate))
+        if ic.acceleration:
+            info.update(acceleration=float(ic.acceleration), brake_split=ic.brake_split)
     else:
         from .model.equilibrium import operating_state
 

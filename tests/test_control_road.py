@@ -372,3 +372,70 @@ def test_launch_file_and_console_scripts():
         assert f'"{script}"' in (root / "launch" / "cycle_sim.launch.py").read_text()
         assert f"{script} = cycle_sim.nodes." in setup
     assert 'glob("launch/*.launch.py")' in setup
+
+
+def test_quasi_steady_accelerating_start_needs_no_build_up():
+    """initial.acceleration starts in the chapter 7 quasi-steady state (a trim whose
+    forward speed and spins grow at that rate, torques split as the controller
+    splits them): the state accelerates at exactly a at t = 0, and the PI speed
+    loop with the same ramp continues it (speed within 5 mm/s of v0 + a t),
+    where a start from constant speed lags by tens of cm/s while the loop builds
+    the braking up."""
+    from cycle_sim.model.dynamics import evaluate
+    from cycle_sim.offline import run_offline
+
+    model = build_model("sl2001", 8.0)
+    x0, u0, info = initial_state(model, InitialCondition(8.0, acceleration=-2.5, brake_split=0.9))
+    fwd = model.state_names.index("u_fwd")
+    assert evaluate(model, 0.0, x0, u0).xdot[fwd] == pytest.approx(-2.5, abs=1e-8)
+    rear, front = (u0[model.inputs.index(k)] for k in ("rear_wheel_torque", "front_wheel_torque"))
+    assert front == pytest.approx(9.0 * rear, rel=1e-9) and rear < 0          # lambda = 0.9 of a brake torque
+    assert info["acceleration"] == -2.5
+
+    def run(initial):
+        sc = scenario_from_dict({
+            "name": "qs", "machine": "sl2001", "initial": dict({"speed": 8.0, "kind": "straight"}, **initial),
+            "duration": 0.6, "dt": 0.0005, "exchange_period": 0.01, "road": {"type": "flat"},
+            "controller": {"speed": {"acceleration": -2.5, "brake_split": 0.9}, "lean": {"roll_ref": 0.0}}})
+        r = run_offline(sc)
+        v = r["state"][:, r["state_names"].index("u_fwd")]
+        return np.max(np.abs(v - (8.0 - 2.5 * r["time"])))
+
+    assert run({"acceleration": -2.5, "brake_split": 0.9}) < 0.005
+    assert run({}) > 0.1
+    with pytest.raises(ConfigError, match="initial.brake_split"):
+        scenario_from_dict({"name": "bad", "machine": "sl2001", "duration": 1.0,
+                            "initial": {"speed": 8.0, "acceleration": -2.5, "brake_split": 1.5}})
+    with pytest.raises(ConfigError, match="initial.acceleration"):
+        scenario_from_dict({"name": "bad", "machine": "sl2001", "duration": 1.0,
+                            "initial": {"speed": 8.0, "acceleration": "fast"}})
+
+
+def test_fig7_7_bag_from_the_quasi_steady_start_crosses_at_the_thesis_t2(tmp_path):
+    """Thesis fig. 7.7 from a recorded graph run (braking_wobble_8, started in the
+    quasi-steady braking state): the frozen-time wobble is unstable at t1 (8 m/s)
+    and stable again at the thesis's t2 = 6.48 m/s, as the model's quasi-steady
+    prediction."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    import random
+
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 200)))
+    bag = tmp_path / "bw8"
+    run = subprocess.run([sys.executable, "-m", "cycle_sim.cli", "run", "braking_wobble_8", "--bag", str(bag)],
+                         env=env, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    out = subprocess.run([sys.executable, "-m", "cycle_analysis.cli", "markers", str(bag), "--modes", "wobble",
+                          "--every", "0.05", "--json"], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    doc = json.loads(out.stdout[out.stdout.index("{"):])
+    assert doc["eigenvalues"]["wobble"][0][0] > 0.2                 # real part at t1: unstable
+    assert doc["acceleration_m_s2"] == pytest.approx(-2.5, abs=0.01) and doc["brake_split"] == 0.9
+    (crossing,) = [c for c in doc["crossings"] if c["mode"] == "wobble"]
+    (predicted,) = [c for c in doc["predicted"] if c["mode"] == "wobble"]
+    assert crossing["becomes"] == "stable" and crossing["speed"] == pytest.approx(6.48, abs=0.05)
+    assert predicted["speed"] == pytest.approx(crossing["speed"], abs=0.02)

@@ -24,7 +24,9 @@ exchange while paused), ``~/reset`` (back to the initial condition, t = 0).
 While paused /clock is republished at ``paused_clock_hz`` (wall clock).
 
 Parameters: machine, overrides (['name=value']), speed, roll, initial
-(auto|straight|trim), perturb (['state=offset'], REP-103 signs), mode
+(auto|straight|trim), perturb (['state=offset'], REP-103 signs),
+initial_acceleration (m/s^2: start in the quasi-steady accelerating or
+braking state), initial_brake_split (its front brake share; NaN = none), mode
 (lockstep|realtime), dt, exchange_period, fast (true: the compiled
 right-hand side of cycle_sim/model/compiled.py for the start and the
 integration, false: numpy, the reference; either is bit-for-bit
@@ -102,6 +104,8 @@ DEFAULTS: Dict[str, Any] = {
     "roll": 0.0,
     "initial": "auto",
     "perturb": [],
+    "initial_acceleration": 0.0,
+    "initial_brake_split": float("nan"),
     "mode": "lockstep",
     "dt": 0.002,
     "exchange_period": 0.01,
@@ -171,7 +175,9 @@ class DynamicsNode(Node):
         self.model = build_model(p["machine"], p["speed"], overrides)
         kernel = pin_rhs_path(p["fast"], self.model)
         self.rhs_path = "compiled" if kernel is not None else "numpy"
-        self.ic = InitialCondition(p["speed"], p["roll"], p["initial"], perturb)
+        split = p["initial_brake_split"]
+        self.ic = InitialCondition(p["speed"], p["roll"], p["initial"], perturb, p["initial_acceleration"],
+                                   None if math.isnan(split) else split)
         x0, u0, self.initial_info = initial_state(self.model, self.ic)
         self.sim = Simulator(self.model, x0, u0, p["dt"], p["exchange_period"], kernel=kernel)
         self.view = frames.TopicView(self.model)

@@ -17,6 +17,7 @@ from cycle_analysis import bag as bagmod
 from cycle_analysis.linearise import linearise
 from cycle_sim.bag.writer import BagWriter
 from cycle_sim.model.equilibrium import operating_state
+from graph_runs import record_bag  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "tests" / "data" / "scenarios"
@@ -24,13 +25,7 @@ DOMAIN = str(random.Random(os.getpid()).randint(120, 200))
 
 
 def record(scenario, bag, duration=None):
-    cmd = [sys.executable, "-m", "cycle_sim.cli", "run", str(scenario), "--bag", str(bag)]
-    if duration:
-        cmd += ["--duration", str(duration)]
-    env = {**os.environ, "ROS_DOMAIN_ID": DOMAIN, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    return bag
+    return record_bag(scenario, bag, DOMAIN, duration)
 
 
 @pytest.fixture(scope="module")

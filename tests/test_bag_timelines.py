@@ -20,6 +20,7 @@ import pytest
 
 from cycle_analysis import bag as bagmod
 from cycle_analysis import markers as mk
+from graph_runs import record_bag  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "config" / "scenarios"
@@ -27,15 +28,7 @@ DATA = ROOT / "tests" / "data" / "scenarios"
 DOMAIN0 = random.Random(os.getpid() + 7).randint(120, 190)
 
 
-def record(scenario, bag, domain, duration=None):
-    cmd = [sys.executable, "-m", "cycle_sim.cli", "run", str(scenario), "--bag", str(bag)]
-    if duration:
-        cmd += ["--duration", str(duration)]
-    env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "PYTHONPATH": str(ROOT),
-           "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
-    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    return bag
+record = record_bag
 
 
 @pytest.fixture(scope="module")

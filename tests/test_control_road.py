@@ -421,14 +421,10 @@ def test_fig7_7_bag_from_the_quasi_steady_start_crosses_at_the_thesis_t2(tmp_pat
     import subprocess
     import sys
 
-    import random
+    from graph_runs import ROOT, random_domain, record_bag
 
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 200)))
-    bag = tmp_path / "bw8"
-    run = subprocess.run([sys.executable, "-m", "cycle_sim.cli", "run", "braking_wobble_8", "--bag", str(bag)],
-                         env=env, capture_output=True, text=True, timeout=300)
-    assert run.returncode == 0, run.stderr[-2000:]
+    bag = record_bag("braking_wobble_8", tmp_path / "bw8", random_domain(), timeout=300)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
     out = subprocess.run([sys.executable, "-m", "cycle_analysis.cli", "markers", str(bag), "--modes", "wobble",
                           "--every", "0.05", "--json"], env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]

@@ -71,10 +71,29 @@ def marked_processes(marker: str) -> List[int]:
     return found
 
 
+def _die_with_the_test() -> None:  # pragma: no cover - runs in the child
+    import ctypes
+    ctypes.CDLL("libc.so.6").prctl(1, signal.SIGKILL)      # PR_SET_PDEATHSIG
+
+
+RUNS: List["Run"] = []
+
+
+@pytest.fixture(autouse=True)
+def cleanup():
+    """Whatever a test started goes, also when it fails half-way (it must not disturb the next)."""
+    yield
+    while RUNS:
+        RUNS.pop().cleanup()
+
+
 class Run:
     """``cycle-sim run SCENARIO --processes --bag BAG --json`` with its stderr watched."""
 
     def __init__(self, tmp_path: Path, **patch) -> None:
+        RUNS.append(self)
+        self.extra: List[subprocess.Popen] = []
+        self.pgid: Optional[int] = None
         self.tmp = tmp_path
         self.bag = tmp_path / "bag"
         self.marker = uuid.uuid4().hex
@@ -84,15 +103,15 @@ class Run:
         scenario = write_scenario(tmp_path, **patch)
         self.proc = subprocess.Popen([sys.executable, "-m", "cycle_sim.cli", "run", str(scenario), "--processes",
                                       "--bag", str(self.bag), "--json"], cwd=tmp_path, env=env,
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                     preexec_fn=_die_with_the_test)
         self.err: List[str] = []
         self._cond = threading.Condition()
         self._thread = threading.Thread(target=self._read_err, daemon=True)
         self._thread.start()
         first = json.loads(self.proc.stdout.readline())["launcher"]
         self.pids: Dict[str, int] = first["pids"]
-        self.pgid: int = first["pgid"]
-        self.extra: List[subprocess.Popen] = []
+        self.pgid = first["pgid"]
         self.out = ""
         self.summary: Dict = {}
 
@@ -127,8 +146,8 @@ class Run:
         pfile = self.tmp / f"{node}_restart.yaml"
         pfile.write_text(yaml.safe_dump({node: {"ros__parameters": params}}))
         proc = subprocess.Popen([sys.executable, "-m", f"cycle_sim.nodes.{node}", "--ros-args", "--params-file",
-                                 str(pfile)], env=self.env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                text=True)
+                                 str(pfile)], env=self.env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                preexec_fn=_die_with_the_test)
         self.extra.append(proc)
         return proc
 
@@ -155,6 +174,15 @@ class Run:
         lines = [ln for ln in self.out.splitlines() if ln.startswith("{")]
         self.summary = json.loads(lines[-1]) if lines else {}
         return self.proc.returncode
+
+    def cleanup(self) -> None:
+        launcher_left = self.proc.poll() is None
+        for p in self.extra + [self.proc]:
+            if p.poll() is None:
+                p.kill()
+            p.wait()
+        if launcher_left and self.pgid and group_members(self.pgid):   # the test stopped half-way
+            os.killpg(self.pgid, signal.SIGKILL)
 
     @property
     def stderr(self) -> str:

@@ -126,7 +126,9 @@ class BagReader:
         except (OSError, UnicodeDecodeError) as err:
             raise BagError(f"bag {meta_path}: cannot read metadata.yaml: {err}") from None
         except yaml.YAMLError as err:
-            raise BagError(f"bag {meta_path}: metadata.yaml is not valid YAML: {err}") from None
+            where = f" (line {err.problem_mark.line + 1})" if getattr(err, "problem_mark", None) else ""
+            what = " ".join(str(getattr(err, "problem", None) or err).split())
+            raise BagError(f"bag {meta_path}: metadata.yaml is not valid YAML{where}: {what}") from None
         if not isinstance(doc, dict) or not isinstance(
                 doc.get("rosbag2_bagfile_information"), dict):
             raise BagError(f"bag {meta_path}: metadata.yaml has no 'rosbag2_bagfile_information' "

@@ -79,6 +79,9 @@ class PeerMonitor:
         sub = self.node._subs[0 if kind == "cmd" else 1]
         return sub.get_publisher_count() >= 1
 
+    def _count(self, kind: str) -> int:
+        return self.node._subs[0 if kind == "cmd" else 1].get_publisher_count()
+
     def check(self, now: float, t_s: float, advancing: bool) -> Optional[str]:
         """Update every peer; returns the reason to stop (lockstep) or None."""
         changed = False
@@ -87,6 +90,8 @@ class PeerMonitor:
                 continue
             who, topic = WHO[peer.kind]
             present = self._present(peer.kind)
+            if peer.restarting and peer.kind != "recorder" and self._count(peer.kind) <= 1:
+                peer.restarting = False         # DDS has dropped the killed instance
             if peer.lost != (not present):
                 peer.lost = not present
                 changed = True
@@ -102,6 +107,8 @@ class PeerMonitor:
                 if silent != peer.silent:
                     peer.silent = silent
                     changed = True
+                    if not silent:     # back after a silence: perhaps a restart while DDS lists the dead one
+                        peer.restarting = True
                     self._event(peer.kind, "silent" if silent else "answering", t_s,
                                 f"no {topic} from the {who} for {now - peer.last_rx:.3g} s at t = {t_s:.6g} s"
                                 if silent else f"{who} answering again at t = {t_s:.6g} s")
@@ -159,8 +166,10 @@ class PeerMonitor:
         if peer is None or not (peer.silent or peer.restarting):
             return False
         topic = WHO[kind][1]
-        names = {(i.node_namespace, i.node_name) for i in self.node.get_publishers_info_by_topic(topic)}
-        peer.restarting = len(names) == 1
+        # endpoints of a participant DDS still lists but no longer describes have no node name
+        names = {(i.node_namespace, i.node_name) for i in self.node.get_publishers_info_by_topic(topic)
+                 if i.node_name and i.node_name != "_NODE_NAME_UNKNOWN_"}
+        peer.restarting = len(names) <= 1
         return peer.restarting
 
     @property

@@ -437,7 +437,8 @@ def test_second_graph_on_the_same_domain_is_refused(tmp_path):
                              stderr=subprocess.PIPE, text=True)
     try:
         assert other.stdout.readline().strip() == "up"
-        sc = write_scenario(tmp_path, "crowded", duration=30.0)   # found within ~1-3 s of discovery
+        # found within ~1-3 s of discovery; the graph runs ~10x real time, so a long run
+        sc = write_scenario(tmp_path, "crowded", duration=600.0)
         proc = cycle_sim("run", str(sc), "--bag", str(tmp_path / "bag"), cwd=tmp_path)
     finally:
         other.kill()

@@ -94,3 +94,37 @@ def test_bump_bottoms_the_fork(tmp_path, patch):
         assert proc.returncode == 0, proc.stderr[-2000:]
         assert front[-1][1] == OK and "excursion(s), first: bottomed at t = " in front[-1][2]
     assert "Traceback" not in proc.stderr
+
+
+def test_simulate_command_stops_at_the_first_excursion(tmp_path):
+    """`cycle-sim simulate` checks the same stops at every sample: a hard steer
+    pulse tops the rear suspension out; the run is cut there (exit 1, one
+    line naming the suspension, its travel and the stop) and the written
+    file holds the run up to that sample, whose travel is beyond the stop."""
+    import numpy as np
+
+    out = tmp_path / "run.npz"
+    cmd = [sys.executable, "-m", "cycle_sim.cli", "simulate", "--machine", "sl2001", "--speed", "13",
+           "--duration", "1", "--steer-pulse", "400:0.1:0.05", "--out", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 1, proc.stderr[-2000:]
+    assert "Traceback" not in proc.stderr
+    (line,) = [ln for ln in proc.stderr.splitlines() if "the run stops here" in ln]
+    assert "topped out" in line or "bottomed" in line
+    from cycle_sim.model.machine import load_machine
+
+    data = np.load(out)
+    names = list(data["output_names"])
+
+    def series(key):
+        return data["outputs"][:, names.index(key)]
+
+    tracks = TravelMonitor.for_model(load_machine("sl2001")).tracks
+    (tr,) = [tr for tr in tracks if f"suspension {tr.name} " in line]
+    travel = series(tr.key)
+    assert travel[-1] <= tr.lo or travel[-1] >= tr.hi               # the last sample is the excursion
+    for other in tracks:                                            # and the first of any suspension
+        assert np.all((series(other.key)[:-1] > other.lo) & (series(other.key)[:-1] < other.hi))
+    assert 0.1 < data["t"][-1] < 1.0 and len(data["t"]) == len(travel)
+    calm = subprocess.run(cmd[:-3] + ["10:0.1:0.02"], capture_output=True, text=True, timeout=300)
+    assert calm.returncode == 0 and "stop" not in calm.stderr

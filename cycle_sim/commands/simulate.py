@@ -108,9 +108,16 @@ def run(args):
         print(f"cycle-sim simulate: warning: --step {args.step:g} s exceeds the RK4 stability limit {limit:.3g} s at the "
               f"start (fastest eigenvalue {abs(fastest):.0f} 1/s; at low speed the longitudinal tyre slip is stiff): "
               f"use --step {0.8 * limit:.2g} or less", file=sys.stderr)
+    from cycle_sim.travel_limits import TravelMonitor
+    travel = TravelMonitor.for_model(model)
     wall = time.perf_counter()
-    res = simulate(model, x0, args.duration, dt=args.step, inputs=inputs, outputs=bool(args.out or args.plot))
+    res = simulate(model, x0, args.duration, dt=args.step, inputs=inputs,
+                   outputs=bool(args.out or args.plot or travel.tracks))
     wall = time.perf_counter() - wall
+    res, stopped, events = _travel_limits(travel, res)
+    for event in events:
+        if not (stopped and event in stopped):       # the stop itself is said once, at the end
+            print(f"cycle-sim simulate: warning: {event}", file=sys.stderr)
     x_end = res.x[-1]
     ev = evaluate(model, res.t[-1], x_end, inputs(res.t[-1], x_end))
     fwd = model.planar_cols[0]
@@ -124,7 +131,8 @@ def run(args):
                "final_speed": final["speed_m_s"], "final_roll": final["roll_rad"], "final_steer": final["steer_rad"],
                "max_abs_roll_rad": float(np.max(np.abs(res.state("roll")))) if "roll" in names else None,
                "max_abs_steer_rad": float(np.max(np.abs(res.state("steer")))) if "steer" in names else None,
-               "held_inputs": {nm: float(v) for nm, v in zip(model.inputs, base)}}
+               "held_inputs": {nm: float(v) for nm, v in zip(model.inputs, base)},
+               "suspension_events": events, "stopped": stopped}
     if args.out:
         _write(args.out, res, model)
         summary["out"] = str(args.out)
@@ -144,4 +152,30 @@ def run(args):
             print(f"held inputs: {held}")
         if args.out:
             print(f"wrote {args.out}")
+    if stopped:
+        print(f"cycle-sim simulate: {stopped} (the run up to there is kept{' in ' + str(args.out) if args.out else ''})",
+              file=sys.stderr)
+        return 1
     return 0
+
+
+def _travel_limits(travel, res):
+    """(result, stop reason or None, events): the suspension stops of the
+    machine (cycle_sim/travel_limits.py) checked at every sample, as the
+    dynamics node does per exchange; at the first excursion of a suspension
+    whose machine stops there, the run is cut at that sample."""
+    from cycle_sim.model.integrate import SimulationResult
+
+    events = []
+    if not travel.tracks:
+        return res, None, events
+    keys = [tr.key for tr in travel.tracks]
+    for i, t in enumerate(res.t):
+        _, stop, new = travel.update({k: res.outputs[k][i] for k in keys if k in res.outputs}, float(t))
+        events += new
+        if stop is not None:
+            cut = SimulationResult(res.t[:i + 1], res.x[:i + 1], res.state_names,
+                                   {k: v[:i + 1] for k, v in res.outputs.items()},
+                                   None if res.inputs is None else res.inputs[:i + 1], res.input_names)
+            return cut, stop, events
+    return res, None, events

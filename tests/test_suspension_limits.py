@@ -90,6 +90,12 @@ def test_bump_bottoms_the_fork(tmp_path, patch):
         assert "dynamics: error: suspension front_travel bottomed at t = " in proc.stderr
         last = [d for d in diags if d[0] == "cycle_sim/suspension"]
         assert last and last[-1][1] == 2 and "no stop force" in last[-1][2]
+        # the run ends at the excursion: no request (state) for an exchange that never completes
+        from cycle_sim.bag import BagReader
+        reader = BagReader(bag, strict=True)
+        states = [m.data[0] for _, _, m in reader.messages(["/cycle/state"])]
+        outputs = [m.data[0] for _, _, m in reader.messages(["/cycle/outputs"])]
+        assert states == outputs and 0.3 < states[-1] < 1.5
     else:                  # warn and continue: the run completes, the status goes back to OK
         assert proc.returncode == 0, proc.stderr[-2000:]
         assert front[-1][1] == OK and "excursion(s), first: bottomed at t = " in front[-1][2]

@@ -365,6 +365,8 @@ class DynamicsNode(Node):
         self._diagnostics(ev.outputs, t_ns)
         if self._markers_every and sim.k % self._markers_every == 0:
             self._publish_markers(ev, t_ns)
+        if self.state == "failed":              # the diagnostics stopped the run (a suspension stop)
+            return
         if self.n_exchanges is not None and sim.k >= self.n_exchanges:
             self._finish("run complete")
             return

@@ -364,6 +364,25 @@ class LockstepGate:
 
 
 # ---------------------------------------------------------------------- diagnostics
+def _tyre_level(fcheck, lift) -> int:
+    """WARN when the tyre slides (F_check >= 0, eq. 7.1) or the wheel is off the road."""
+    if fcheck is not None and float(np.real(fcheck)) >= 0:
+        return WARN
+    if lift is not None and float(np.real(lift)) > 0.5:
+        return WARN
+    return OK
+
+
+def tyre_levels(model, outputs: Mapping[str, Any]) -> List[Tuple[str, int]]:
+    """(status name, level) of :func:`tyre_statuses`, without building the messages."""
+    out = []
+    for w in model.wheels:
+        fcheck, lift = outputs.get(f"{w.name}_Fcheck_N"), outputs.get(f"{w.name}_lift")
+        if fcheck is not None or lift is not None:
+            out.append((f"tyre/{w.name}", _tyre_level(fcheck, lift)))
+    return out
+
+
 def tyre_statuses(model, outputs: Mapping[str, Any]) -> List[Status]:
     """Tyre saturation (thesis eq. 7.1: F_check = 0.8 F_load ... >= 0 means sliding) and wheel lift."""
     statuses = []
@@ -374,20 +393,18 @@ def tyre_statuses(model, outputs: Mapping[str, Any]) -> List[Status]:
         if fcheck is None and lift is None:
             continue
         values: Dict[str, str] = {}
-        level, parts = OK, []
+        parts = []
         if fz is not None:
             values["load_N"] = f"{float(np.real(fz)):.6g}"
         if fcheck is not None:
             fc = float(np.real(fcheck))
             values["F_check_N"] = f"{fc:.6g}"
             if fc >= 0:
-                level = max(level, WARN)
                 parts.append(f"saturated: F_check = {fc:.1f} N >= 0 (eq. 7.1)")
         if lift is not None and float(np.real(lift)) > 0.5:
             values["lift"] = "1"
-            level = max(level, WARN)
             parts.append("wheel lifted off the road")
-        statuses.append(Status(f"tyre/{w.name}", level, "; ".join(parts) or "ok", values))
+        statuses.append(Status(f"tyre/{w.name}", _tyre_level(fcheck, lift), "; ".join(parts) or "ok", values))
     return statuses
 
 

@@ -26,6 +26,7 @@ from typing import Dict, List, Mapping, Optional, Tuple
 import numpy as np
 
 OK, WARN, ERROR = 0, 1, 2
+_WHAT = {1: "bottomed", -1: "topped out"}
 
 
 @dataclass
@@ -40,6 +41,8 @@ class _Track:
     min_seen: float = float("inf")
     max_seen: float = float("-inf")
     first: Optional[Tuple[float, str, float]] = None    # (t, what, travel)
+    x: Optional[float] = None                           # the last sample: travel (m) and time (s)
+    t: float = 0.0
 
 
 @dataclass
@@ -54,15 +57,24 @@ class TravelMonitor:
 
     def update(self, outputs: Mapping[str, object], t_s: float) -> Tuple[List[tuple], Optional[str], List[str]]:
         """(statuses as (name, level, message, values), stop reason or None, new event messages)."""
-        statuses, events, stop = [], [], None
+        stop, events = self.step(outputs, t_s)
+        return self.statuses(), stop, events
+
+    def step(self, outputs: Mapping[str, object], t_s: float) -> Tuple[Optional[str], List[str]]:
+        """Take one sample: (stop reason or None, new event messages)."""
+        events, stop = [], None
         for tr in self.tracks:
             if tr.key not in outputs:
                 continue
             x = float(np.real(outputs[tr.key]))
-            tr.min_seen, tr.max_seen = min(tr.min_seen, x), max(tr.max_seen, x)
+            tr.x, tr.t = x, t_s
+            if x < tr.min_seen:
+                tr.min_seen = x
+            if x > tr.max_seen:
+                tr.max_seen = x
             now = 1 if x >= tr.hi else -1 if x <= tr.lo else 0
-            what = {1: "bottomed", -1: "topped out"}.get(now)
             if now and now != tr.outside:
+                what = _WHAT[now]
                 tr.excursions += 1
                 limit = tr.hi if now > 0 else tr.lo
                 msg = (f"{tr.name} {what} at t = {t_s:.6g} s: travel {x * 1e3:.1f} mm "
@@ -75,14 +87,28 @@ class TravelMonitor:
                             "(at_limit 0 on its travel_output, e.g. an override of the parameter it names, continues with a "
                             "warning)")
             tr.outside = now
+        return stop, events
+
+    def levels(self) -> List[Tuple[str, int]]:
+        """(status name, level) of every suspension seen: what :meth:`statuses` reports, cheaply."""
+        return [(f"suspension/{tr.name}", WARN if tr.outside else OK) for tr in self.tracks if tr.x is not None]
+
+    def statuses(self) -> List[tuple]:
+        """One (name, level, message, values) per suspension seen, at its last sample."""
+        statuses = []
+        for tr in self.tracks:
+            if tr.x is None:
+                continue
+            x, t_s = tr.x, tr.t
             values = {"travel_m": f"{x:.6g}", "limits_m": f"{tr.lo:g} {tr.hi:g}",
                       "min_m": f"{tr.min_seen:.6g}", "max_m": f"{tr.max_seen:.6g}",
                       "excursions": str(tr.excursions)}
-            if now:
-                statuses.append((f"suspension/{tr.name}", WARN, f"{what}: travel {x * 1e3:.1f} mm at t = "
+            if tr.outside:
+                statuses.append((f"suspension/{tr.name}", WARN, f"{_WHAT[tr.outside]}: travel {x * 1e3:.1f} mm at t = "
                                  f"{t_s:.6g} s (stops {tr.lo * 1e3:g} / {tr.hi * 1e3:g} mm)", values))
             else:
                 statuses.append((f"suspension/{tr.name}", OK, "within travel" + (
                     f" ({tr.excursions} excursion(s), first: {tr.first[1]} at t = {tr.first[0]:.6g} s)"
                     if tr.excursions else ""), values))
-        return statuses, stop, events
+        return statuses
+

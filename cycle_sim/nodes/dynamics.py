@@ -75,7 +75,8 @@ from cycle_sim.nodes.common import (CLOCK_QOS, EXIT_ABORTED, EXIT_OK, LATCHED_QO
                                     key_values, run_node_main)
 from cycle_sim.nodes.peers import PeerMonitor
 from cycle_sim.simulator import (ERROR, OK, WARN, InitialCondition, LockstepGate, Simulator, Status,
-                                 balance_status, build_model, initial_state, pin_rhs_path, tyre_statuses)
+                                 balance_status, build_model, initial_state, pin_rhs_path, tyre_levels,
+                                 tyre_statuses)
 from cycle_sim.travel_limits import TravelMonitor
 
 MODES = ("lockstep", "realtime")
@@ -199,6 +200,8 @@ class DynamicsNode(Node):
         self.stale_total = 0
         self._levels: Dict[str, int] = {}
         self._last_diag_k: Optional[int] = None
+        self._diag_every = (max(1, int(round(p["diagnostics_period_s"] * 1e9 / self.sim.exchange_ns)))
+                            if p["diagnostics_period_s"] > 0 else None)
         self._markers_every = (max(1, int(round(p["markers_period_s"] * 1e9 / self.sim.exchange_ns)))
                                if p["markers_period_s"] > 0 else 0)
         # /cycle/odom and /cycle/joint_states are for viewers: at most every
@@ -399,36 +402,45 @@ class DynamicsNode(Node):
                                                  o["position"], o["orientation"], o["linear"], o["angular"]))
 
     # ------------------------------------------------------------------ diagnostics
+    def _run_level(self) -> int:
+        level = ERROR if self.state == "failed" else OK
+        if self.mode == "realtime" and self.overruns:
+            level = max(level, WARN)
+        return level
+
     def _run_status(self) -> Status:
-        level = {"failed": ERROR}.get(self.state, OK)
         values = {"mode": self.mode, "state": self.state, "exchange": str(self.sim.k),
                   "time_s": f"{self.sim.t:.9g}", "stale_inputs": str(self.stale_total)}
         msg = self.failure or self.state
         if self.mode == "realtime":
             values.update(overruns=str(self.overruns), max_late_s=f"{self.max_late_s:.4g}")
             if self.overruns:
-                level = max(level, WARN)
                 msg += f"; {self.overruns} overruns (max {self.max_late_s * 1e3:.1f} ms late)"
-        return Status("dynamics", level, msg, values)
+        return Status("dynamics", self._run_level(), msg, values)
 
     def _diagnostics(self, outputs: Optional[Dict[str, Any]], t_ns: int, force: bool = False,
                      extra: Optional[List[Status]] = None) -> None:
-        statuses = [self._run_status()]
+        """Publish the statuses when due (every diagnostics_period_s), when a level
+        changes, or when forced.  Every exchange only the levels are computed
+        (the messages are built when published: at 1 kHz this is per exchange)."""
         if outputs is not None:
-            statuses += tyre_statuses(self.model, outputs)
-            statuses += self._travel_statuses(outputs)
-        if self._rest_status is not None:
-            statuses.append(self._rest_status)
-        if self.peers.status() is not None:
-            statuses.append(self.peers.status())
-        statuses += extra or []
-        changed = any(self._levels.get(s.name) != s.level for s in statuses)
-        period_k = max(1, int(round(self.params["diagnostics_period_s"] * 1e9 / self.sim.exchange_ns))) \
-            if self.params["diagnostics_period_s"] > 0 else None
+            self._travel_step(outputs)
+        peers = self.peers.status()
+        levels = [("dynamics", self._run_level())]
+        if outputs is not None:
+            levels += tyre_levels(self.model, outputs) + self.travel.levels()
+        levels += [(s.name, s.level) for s in (self._rest_status, peers) if s is not None]
+        levels += [(s.name, s.level) for s in extra or []]
+        changed = any(self._levels.get(name) != level for name, level in levels)
         due = (self._last_diag_k is None or
-               (period_k is not None and self.sim.k - self._last_diag_k >= period_k))
+               (self._diag_every is not None and self.sim.k - self._last_diag_k >= self._diag_every))
         if not (force or changed or due):
             return
+        statuses = [self._run_status()]
+        if outputs is not None:
+            statuses += tyre_statuses(self.model, outputs) + [Status(*row) for row in self.travel.statuses()]
+        statuses += [s for s in (self._rest_status, peers) if s is not None]
+        statuses += extra or []
         self._last_diag_k = self.sim.k
         for s in statuses:
             self._levels[s.name] = s.level
@@ -439,14 +451,14 @@ class DynamicsNode(Node):
             why, self._travel_stop = self._travel_stop, None
             self._fail(why, "suspension")
 
-    def _travel_statuses(self, outputs: Dict[str, Any]) -> List[Status]:
-        """cycle_sim/suspension/<name> (cycle_sim/travel_limits.py); a stop is made after publishing."""
-        rows, stop, events = self.travel.update(outputs, self.sim.t)
+    def _travel_step(self, outputs: Dict[str, Any]) -> None:
+        """One sample of the suspensions against their stops (cycle_sim/travel_limits.py);
+        a stop is made after the diagnostics are published."""
+        stop, events = self.travel.step(outputs, self.sim.t)
         for event in events:
             self.get_logger().warning(event)
         if stop is not None and self.state not in ("finished", "failed"):
             self._travel_stop = stop
-        return [Status(*row) for row in rows]
 
     # ------------------------------------------------------------------ start / stop
     def _peers_ready(self) -> Optional[str]:

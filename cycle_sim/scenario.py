@@ -153,7 +153,7 @@ class Scenario:
             out["controller"] = ctl
         out["road"] = {k: v for k, v in self.road.items() if not (isinstance(v, str) and v == "" and k == "file")}
         if bag_dir is not None:
-            out["recorder"] = {"bag_dir": str(bag_dir), "topics": list(self.record_topics), "use_sim_time": True,
+            out["recorder"] = {"bag_dir": str(bag_dir), "topics": list(self.record_topics), "log_time": "clock",
                                **self.record_split}
         return out
 

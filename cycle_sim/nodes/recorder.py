@@ -21,6 +21,13 @@ chunk_size (int, 65536), flush_interval_s (double, 1.0), compression ('' | zstd 
 executor ('events' | 'single', default 'events'):
     Measured here (bench/bench_recorder.py): rclpy's EventsExecutor takes
     several times more messages per second than the SingleThreadedExecutor.
+log_time ('' | 'system' | 'clock', default ''):
+    '' the node's clock (sim time with ``use_sim_time``), 'system' the
+    system time, 'clock' the stamp of the last ``/clock`` this recorder
+    received (its own raw subscription, the recording one if /clock is
+    recorded): sim time without rclpy's TimeSource, which turns every
+    /clock into a Python message (``cycle-sim run`` uses it: at a 1 kHz
+    exchange that is one conversion per exchange saved).
 
 Choices
 -------
@@ -33,7 +40,8 @@ Choices
   transient_local if all are transient_local (so a latched message published
   before the recorder started is received), volatile otherwise.  The offered
   profiles themselves are stored in the bag for the player.
-* log time = the node's clock at reception: the simulation time from
+* log time = the node's clock at reception (or the last /clock, log_time
+  'clock'): the simulation time from
   ``/clock`` when ``use_sim_time`` is true (so the bag's time axis is the
   simulation's; messages that arrive before the first ``/clock`` get 0), else
   the system time (``time.time_ns()``, what rosbag2 records).  publish time is
@@ -49,6 +57,7 @@ from __future__ import annotations
 import importlib
 import json
 import signal
+import struct
 import sys
 import threading
 import time
@@ -171,14 +180,25 @@ class RecorderNode(Node):
         flush_s = float(p("flush_interval_s", Parameter.Type.DOUBLE, 1.0))
         compression = str(p("compression", Parameter.Type.STRING, "")) or None
         self.executor_kind = str(p("executor", Parameter.Type.STRING, "events"))
+        self._log_time = str(p("log_time", Parameter.Type.STRING, ""))
+        if self._log_time not in ("", "system", "clock"):
+            raise BagError(f"recorder parameter log_time={self._log_time!r}: expected '' (the node's clock: "
+                           "sim time with use_sim_time), 'system' or 'clock' (the last /clock received)")
         if split_bytes < 0 or split_s < 0 or self._depth < 1 or period <= 0:
             raise BagError("recorder parameters: split_max_bytes and split_max_duration_s must be "
                            ">= 0, queue_depth >= 1, discovery_period_s > 0")
         self._use_sim_time = bool(self.get_parameter("use_sim_time").value)
+        # log_time 'clock': the last /clock this recorder received, from its own raw
+        # subscription (the one that records /clock, if it does): sim time without
+        # rclpy's TimeSource, which converts every /clock to a Python message
+        self._clock_mode = self._log_time == "clock"
+        self._clock_ns = 0
+        self._clock_sub = None
+        sim_log_time = self._clock_mode or (self._use_sim_time and self._log_time != "system")
         self.writer = BagWriter(
             bag_dir, chunk_size=chunk, flush_interval_s=flush_s, compression=compression,
             max_bytes=split_bytes or None, max_duration_s=split_s or None,
-            custom_data={"recorder": "cycle_sim", "use_sim_time": str(self._use_sim_time).lower()},
+            custom_data={"recorder": "cycle_sim", "use_sim_time": str(sim_log_time).lower()},
         )
         self.counts: Dict[str, int] = {}
         self._recorded_subs: Dict[str, Any] = {}
@@ -193,7 +213,7 @@ class RecorderNode(Node):
         self.get_logger().info(
             f"recording {'all topics' if not self._topics_param else self._topics_param} "
             f"into {self.writer.directory} (log time: "
-            f"{'sim time' if self._use_sim_time else 'system time'})")
+            f"{'/clock' if self._clock_mode else 'sim time' if sim_log_time else 'system time'})")
         self._discover()
 
     def _declare(self, name: str, ptype: Parameter.Type, default: Any) -> Any:
@@ -223,7 +243,19 @@ class RecorderNode(Node):
             if not publishers:
                 continue  # only subscribers so far: their QoS says nothing about the data
             self._subscribe(name, types[0], [pub.qos_profile for pub in publishers])
+        if self._clock_mode and "/clock" not in self._recorded_subs and self._clock_sub is None:
+            # /clock not recorded: a subscription of its own for the log time
+            from rosgraph_msgs.msg import Clock
+            self._clock_sub = self.create_subscription(
+                Clock, "/clock", self._on_clock, QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                                                            reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
         self.writer.flush_if_due()
+
+    def _on_clock(self, data: bytes) -> None:
+        """The log time of log_time 'clock': the stamp of the last /clock (CDR: sec, nanosec)."""
+        if len(data) >= 12:
+            sec, nsec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+            self._clock_ns = max(0, sec * 1_000_000_000 + nsec)
 
     def _subscribe(self, topic: str, type_name: str, offered: Sequence[Any]) -> None:
         try:
@@ -246,17 +278,23 @@ class RecorderNode(Node):
     def _make_callback(self, topic: str) -> Callable[[bytes], None]:
         writer = self.writer
         counts = self.counts
-        if self._use_sim_time:
+        if self._clock_mode:
+            def stamp() -> int:
+                return self._clock_ns
+        elif self._use_sim_time and self._log_time != "system":
             handle = self.get_clock().handle     # rcl clock: now() without a Time object per message
 
             def stamp() -> int:
                 return handle.get_now().nanoseconds
         else:
             stamp = time.time_ns
+        on_clock = self._on_clock if (self._clock_mode and topic == "/clock") else None
 
         def on_message(data: bytes) -> None:
             if self._closed:
                 return
+            if on_clock is not None:
+                on_clock(data)
             writer.write(topic, data, stamp())
             counts[topic] += 1
 

@@ -355,14 +355,17 @@ def test_player_refuses_bad_bag(children, tmp_path):
     assert "nothing: no such file or directory" in err
 
 
-def test_recorder_sim_time_log_times_follow_player_clock(children, tmp_path):
-    """With use_sim_time the recorder stamps messages with /clock time: recording the
-    player's output gives the original bag's time axis (to within a clock period)."""
+@pytest.mark.parametrize("clock_param", [{"use_sim_time": "true"}, {"log_time": "clock"}])
+def test_recorder_sim_time_log_times_follow_player_clock(children, tmp_path, clock_param):
+    """With use_sim_time (rclpy's clock) or log_time 'clock' (the last /clock, from
+    the recorder's own subscription: /clock itself is not recorded here) the recorder
+    stamps messages with /clock time: recording the player's output gives the
+    original bag's time axis (to within a clock period)."""
     n = 300
     src = tmp_path / "src"
     _write_player_bag(src, n)
     out = tmp_path / "resim"
-    rec = children.start(*recorder_args(out, ["/p/state", "/p/names"], use_sim_time="true"))
+    rec = children.start(*recorder_args(out, ["/p/state", "/p/names"], **clock_param))
     time.sleep(0.5)
     player = children.start("-m", "cycle_sim.nodes.player", "--ros-args", "-p", f"bag:={src}",
                             "-p", "topics:=[/p/state, /p/names]", "-p", "wait_for_subscribers:=1")

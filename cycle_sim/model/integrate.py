@@ -168,7 +168,8 @@ def simulate(model, x0, duration, dt=1e-3, inputs=None, output_every=1, outputs=
             try:
                 names, Y = kernel.outputs_batch(times, np.array(states), u_rec)
                 for j, nm in enumerate(names):
-                    outs[nm] = Y[:, j].tolist()
+                    # columns as arrays (lists only if the numpy path appends after a failed step)
+                    outs[nm] = Y[:, j].tolist() if status else Y[:, j]
             except (TracingError, CompileError, OSError):
                 for tt, xx in zip(times, states):
                     for nm, v in evaluate(model, tt, xx, u_rec, want_outputs=True).outputs.items():

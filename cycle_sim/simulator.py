@@ -54,7 +54,7 @@ class InitialCondition:
     ``kind``: 'straight' = straight running at ``speed`` (operating_state: the
     Newton steady state of a free machine, the kinematic state of a
     constrained one); 'trim' = steady cornering at ``speed`` and ``roll``
-    (cycle_analysis.trim); 'auto' = trim if roll != 0 else straight.
+    (cycle_sim.model.trim); 'auto' = trim if roll != 0 else straight.
     ``perturb``: offsets added to named states after that (rad, m, m/s; the
     topics' REP-103 signs, e.g. {'steer': 1e-4} as thesis figure 7.7).
     ``acceleration`` (m/s^2, braking < 0): start in the quasi-steady
@@ -105,7 +105,7 @@ def initial_state(model, ic: InitialCondition) -> Tuple[np.ndarray, np.ndarray, 
     ic.validate()
     info: Dict[str, Any] = {"kind": ic.kind, "speed": float(ic.speed), "roll": float(ic.roll)}
     if ic.kind == "trim" or (ic.kind == "auto" and ic.roll != 0.0) or ic.acceleration:
-        from cycle_analysis.trim import trim
+        from .model.trim import trim
 
         tr = trim(model, ic.speed, ic.roll, acceleration=ic.acceleration, brake_split=ic.brake_split)
         x0, u0 = np.array(tr.x, float), np.array(tr.inputs, float)

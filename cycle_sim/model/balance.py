@@ -257,7 +257,7 @@ def balance(model, x, inputs=None, t=0.0, mode="steady", reference_wheel="rear",
 
 def balance_errors(model, x, inputs=None, mode="steady"):
     """Balance errors at ``x`` as a plain dict (``BalanceReport.as_dict``), the
-    form ``cycle_analysis.trim`` stores with a trim; ``{}`` for machines with
+    form ``cycle_sim.model.trim`` stores with a trim; ``{}`` for machines with
     velocity constraints, whose constraint forces the checks do not see."""
     if model.constraints:
         return {}

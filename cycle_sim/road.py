@@ -50,6 +50,7 @@ from typing import Any, Dict, Mapping, Optional, Tuple
 
 import numpy as np
 
+from .config import number
 from .errors import ConfigError
 
 ROAD_TYPES = ("flat", "incline", "sine", "bump", "step", "iso8608", "csv")
@@ -293,17 +294,7 @@ def _is_number(text: str) -> bool:
 
 def _num(spec: Mapping[str, Any], key: str, where: str, minimum: Optional[float] = None,
          positive: bool = False) -> float:
-    value = spec[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{where}.{key}: expected a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ConfigError(f"{where}.{key}: expected a finite number, got {value}")
-    if positive and not value > 0:
-        raise ConfigError(f"{where}.{key}: expected > 0, got {value:g}")
-    if minimum is not None and value < minimum:
-        raise ConfigError(f"{where}.{key}: expected >= {minimum:g}, got {value:g}")
-    return value
+    return number(spec[key], f"{where}.{key}", positive=positive, minimum=minimum)
 
 
 def road_spec(spec: Optional[Mapping[str, Any]], where: str = "road") -> Dict[str, Any]:

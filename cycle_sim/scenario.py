@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional
 
-from .config import load_yaml, resolve
+from .config import load_yaml, number, resolve
 from .control import controller_spec
 from .errors import ConfigError
 from .road import road_spec
@@ -61,17 +61,7 @@ TOP_KEYS = {"name", "description", "machine", "overrides", "initial", "duration"
             "road", "record", "thesis"}
 
 
-def _number(value: Any, where: str, positive: bool = False, minimum: Optional[float] = None) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{where}: expected a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ConfigError(f"{where}: expected a finite number, got {value}")
-    if positive and not value > 0:
-        raise ConfigError(f"{where}: expected > 0, got {value:g}")
-    if minimum is not None and value < minimum:
-        raise ConfigError(f"{where}: expected >= {minimum:g}, got {value:g}")
-    return value
+_number = number
 
 
 @dataclass

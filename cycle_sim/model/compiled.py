@@ -7,7 +7,8 @@ inputs), ``outs`` (the output vector of ``evaluate(..., want_outputs=True)``)
 and ``cs`` (a complex-step twin of dx/dt and the batched Jacobian: every
 column in one call, exact as the numpy complex step).  They are compiled with
 the system C compiler (``$CC``, default ``gcc``; ``-O2``/``-O1`` with
-``-fno-math-errno``, which changes no value; ``$CYCLE_SIM_CFLAGS`` appended)
+``-fno-math-errno``, which changes no value; ``-mavx2 -mfma`` where the CPU
+has them, see ``host_cflags``; ``$CYCLE_SIM_CFLAGS`` appended)
 into a cache and loaded with ctypes.  The numpy code stays the single source
 of truth: the cache key covers the model's whole content, every source file
 of ``cycle_sim/model``, the generator version and the flags, so any edit
@@ -65,8 +66,10 @@ CFLAGS = ["-shared", "-fPIC", "-fno-math-errno"]
 # per part: the RK4 kernel at -O2; the output vector and the complex-step twin
 # (used once per linearisation) at -O1, which compiles several times faster
 PART_FLAGS = {"rhs": ["-O2"], "outs": ["-O1"], "poses": ["-O1"], "cs": ["-O1", "-fcx-limited-range"]}
-# the ensemble stepper (rhs + rk4_batch in one library, built on first use)
-PART_FLAGS["batch"] = ["-O2"]
+# the ensemble stepper (rhs + rk4_batch in one library, built on first use);
+# no contraction into fused multiply-adds, so that a vector lane equals the
+# scalar loop bit for bit (the vector loop, the one used, loses nothing by it)
+PART_FLAGS["batch"] = ["-O2", "-ffp-contract=off"]
 _MODEL_DIR = Path(__file__).resolve().parent
 
 
@@ -130,6 +133,31 @@ def extra_cflags():
     return os.environ.get("CYCLE_SIM_CFLAGS", "").split()
 
 
+def host_cflags():
+    """Flags for this CPU's fused multiply-add and AVX2, when it has them
+    (x86-64 Linux): about 1.5x faster RK4 for SL2001 (bench/README.md), and
+    part of the cache key, so a cache shared with a CPU without them keeps a
+    kernel per kind.  ``CYCLE_SIM_PORTABLE=1`` turns them off (the FMU export
+    never uses them: an FMU travels)."""
+    global _host_flags
+    if os.environ.get("CYCLE_SIM_PORTABLE", "").strip().lower() in ("1", "true", "yes", "on"):
+        return []
+    if _host_flags is None:
+        _host_flags = []
+        try:
+            with open("/proc/cpuinfo") as f:
+                for line in f:
+                    if line.startswith("flags"):
+                        have = set(line.split(":", 1)[1].split())
+                        if {"avx2", "fma"} <= have:
+                            _host_flags = ["-mavx2", "-mfma"]
+                        break
+        except OSError:
+            pass
+    return list(_host_flags)
+
+
+_host_flags = None
 _source_hash = None
 
 
@@ -163,7 +191,7 @@ def model_key(model):
 
 def _model_key(model):
     h = hashlib.sha256()
-    h.update(f"gen {emit_c.GENERATOR_VERSION} cc {compiler()} {CFLAGS} {PART_FLAGS} {extra_cflags()}\n".encode())
+    h.update(f"gen {emit_c.GENERATOR_VERSION} cc {compiler()} {CFLAGS} {PART_FLAGS} {host_cflags()} {extra_cflags()}\n".encode())
     h.update(_code_hash().encode())
     state = dict(model.__dict__)
     h.update(pickle.dumps(state, protocol=4))
@@ -225,7 +253,7 @@ def _build(model, key, part, directory):
         c_file = Path(tmp) / f"{stem}.c"
         c_file.write_text(src)
         so_tmp = Path(tmp) / f"{stem}.so"
-        proc = subprocess.run([cc, *PART_FLAGS[part], *CFLAGS, *extra_cflags(), "-o", str(so_tmp), str(c_file), "-lm"],
+        proc = subprocess.run([cc, *PART_FLAGS[part], *CFLAGS, *host_cflags(), *extra_cflags(), "-o", str(so_tmp), str(c_file), "-lm"],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             raise CompileError(f"{cc} failed on the generated code: {proc.stderr.strip()[:500]}")

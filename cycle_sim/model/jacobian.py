@@ -30,10 +30,17 @@ def rk4_step_limit(model, x, inputs=None, t=0.0):
     From the eigenvalues of the full Jacobian: RK4's stability region reaches
     about 2.78 along the negative real axis and 2.83 along the imaginary one.
     """
+    from cycle_sim.model.compiled import jacobian_kernel
     from cycle_sim.model.dynamics import evaluate
 
     u = np.zeros(len(model.inputs)) if inputs is None else np.asarray(inputs, float)
-    J = complex_step_jacobian(lambda xx: evaluate(model, t, xx, u).xdot, x)
+    # the compiled complex-step twin where it is built or cached (the same
+    # Jacobian to rounding, ~0.2 ms instead of n_states numpy evaluations)
+    kern = jacobian_kernel(model)
+    if kern is not None:
+        J = kern.jacobian(t, np.asarray(x, float), u, wrt_inputs=False)[0]
+    else:
+        J = complex_step_jacobian(lambda xx: evaluate(model, t, xx, u).xdot, x)
     lam = np.linalg.eigvals(J)
     k = int(np.argmax(np.abs(lam)))
     fastest = lam[k]

@@ -31,7 +31,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import expm, solve_discrete_are
 
 from cycle_sim.errors import ConvergenceError, ModelError, NumericalError
 from cycle_sim.model.trim import solve_steady
@@ -56,6 +55,10 @@ ROLL_WEIGHTS = {
 
 def discretise(A, B, T):
     """Zero-order hold: blocks of expm([[A, B], [0, 0]] T)."""
+    # scipy.linalg here, not at import: with the gains cached on disk a run designs
+    # nothing, and the import is half a second of a command's start-up
+    from scipy.linalg import expm
+
     n, m = B.shape
     M = np.zeros((n + m, n + m))
     M[:n, :n], M[:n, n:] = A, B
@@ -72,6 +75,8 @@ def _diag_cost(names, weights, extra=()):
 
 
 def lqr(Ad, Bd, Q, R):
+    from scipy.linalg import solve_discrete_are
+
     try:
         P = solve_discrete_are(Ad, Bd, Q, R)
     except (np.linalg.LinAlgError, ValueError) as err:

@@ -51,3 +51,25 @@ def test_braking_with_the_split():
     # the speed ramp down through the drive/brake split (front-dominated), default step
     ref, fast = _pair("braking_front_90", 2.0)
     _same(ref, fast)
+
+
+def test_the_command_writes_the_reference_arrays(tmp_path):
+    # what users run: cycle-sim run SCENARIO --offline --step 0.001 --out FILE.npz, in its own process
+    import json
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "run.npz"
+    proc = subprocess.run([sys.executable, "-m", "cycle_sim.cli.main", "run", "cornering_13_pitch", "--offline",
+                           "--step", "0.001", "--duration", "2", "--out", str(out), "--json"],
+                          capture_output=True, text=True, env=dict(os.environ), timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert summary["sim_seconds"] == pytest.approx(2.0) and summary["step_s"] == 0.001
+    sc = load_scenario("cornering_13_pitch")
+    sc.dt = 0.001
+    ref = run_offline(sc, 2.0)
+    got = np.load(out)
+    np.testing.assert_allclose(got["state"], ref["state"], rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(got["road"], ref["road"], rtol=1e-10, atol=1e-12)

@@ -11,6 +11,7 @@ EXAMPLES = """examples:
   cycle-sim run straight_40 --duration 1 --processes --bag out/s40
   cycle-sim run cornering_13_pitch --mode realtime --no-bag
   cycle-sim run braking_front_90 --json --bag out/brake90
+  cycle-sim run cornering_13_pitch --offline --step 0.001 --out run.npz
 
 SCENARIO is a file stem of config/scenarios or a path to a scenario YAML
 file (machine, initial condition, controller, road, duration, mode; see
@@ -20,6 +21,10 @@ process per node.  lockstep (the default) advances the simulation only when
 the controller's command and the road surface for the step have arrived:
 the same scenario gives the same bag payloads, byte for byte.  realtime
 paces the simulation to the wall clock and holds the latest inputs.
+--offline runs the same loop without ROS (no nodes, no bag): the thesis's
+speed and lean controllers once per exchange, their commands held over a
+compiled RK4 stretch; the arrays equal the lockstep graph's (--out writes
+them to .npz).
 
 Exit status: 0 run complete and bag closed; 1 run aborted (a missing or dead
 node, a numerical failure: a diagnostic says which, the bag is closed and
@@ -36,6 +41,9 @@ def register(sub):
     p.add_argument("--mode", choices=("lockstep", "realtime"), help="override the scenario's mode")
     p.add_argument("--processes", action="store_true", help="one process per node instead of one executor")
     p.add_argument("--json", action="store_true", help="print one JSON summary object on stdout")
+    p.add_argument("--offline", action="store_true", help="without ROS: the controllers between compiled RK4 stretches (no bag)")
+    p.add_argument("--step", type=float, metavar="DT", help="with --offline: RK4 step (s; overrides the scenario's dt)")
+    p.add_argument("--out", metavar="FILE.npz", help="with --offline: write time, state, outputs, road heights")
     p.set_defaults(func=run)
 
 
@@ -58,7 +66,61 @@ def _print_summary(summary):
             print(f"  {topic:<{width}}  {pub:>9}  {rc:>8}")
 
 
+def run_offline(args):
+    """--offline: the lockstep loop without ROS, the controllers between compiled stretches."""
+    import time
+
+    from cycle_sim.run.offline import run_offline as loop
+    from cycle_sim.run.scenario import load_scenario
+
+    for opt in ("bag", "no_bag", "processes", "mode"):
+        if getattr(args, opt):
+            raise ConfigError(f"--offline runs without ROS: --{opt.replace('_', '-')} does not apply")
+    if args.step is not None and not args.step > 0:
+        raise ConfigError(f"--step {args.step:g}: expected a positive number of seconds")
+    if args.out and not args.out.endswith(".npz"):
+        raise ConfigError(f"--out {args.out!r}: expected a file name ending in .npz")
+    sc = load_scenario(args.scenario).with_overrides(duration=args.duration)
+    if sc.manoeuvre:
+        raise ConfigError(f"{args.scenario}: its controller is a rider ({sc.manoeuvre}); offline, a rider runs as "
+                          f"cycle-sim manoeuvre NAME --speed V (the same rider between compiled stretches)")
+    if args.step is not None:
+        sc.dt = args.step
+    cpu = time.process_time()        # cpu_seconds: the set-up (trim, kernel) and the loop
+    res = loop(sc, stretches=True)
+    cpu = time.process_time() - cpu
+    sim = float(res["time"][-1])
+    wall = res["wall_seconds"]
+    summary = {"scenario": sc.name, "machine": sc.machine, "mode": "offline", "sim_seconds": sim,
+               "step_s": sc.dt, "exchange_period_s": sc.exchange_period, "exchanges": len(res["time"]),
+               "loop_wall_seconds": wall, "realtime_factor": sim / wall if wall > 0 else None,
+               "cpu_seconds": cpu, "stopped": res["stopped"], "suspension_events": res["suspension_events"]}
+    names = res["state_names"]
+    for nm in ("u_fwd", "roll"):
+        if nm in names:
+            summary[f"final_{nm}"] = float(res["state"][-1, names.index(nm)])
+    if args.out:
+        import numpy as np
+        np.savez(args.out, time=res["time"], state=res["state"], state_names=np.array(names),
+                 outputs=res["outputs"], output_names=np.array(res["output_names"]), road=res["road"])
+        summary["out"] = args.out
+    if args.json:
+        print(json.dumps(summary, default=str))
+    else:
+        print(f"{sc.name}: offline - {sim:g} s simulated in {wall:.2f} s ({summary['realtime_factor']:.1f} x real time; "
+              f"RK4 {sc.dt:g} s, controller every {sc.exchange_period:g} s)")
+        for ev in res["suspension_events"]:
+            print(f"  {ev}")
+        if args.out:
+            print(f"  wrote {args.out}")
+    return 1 if res["stopped"] else 0
+
+
 def run(args):
+    if args.offline:
+        return run_offline(args)
+    if args.step is not None or args.out:
+        raise ConfigError("--step and --out: only with --offline (the graph takes dt from the scenario)")
     from cycle_sim.nodes.launcher import default_bag_dir, run_scenario
     from cycle_sim.run.scenario import load_scenario
 

@@ -7,9 +7,17 @@ trim that does not converge, a run that blows up) are printed on one line
 on stderr, exit code 2, no traceback.
 """
 import argparse
+import os
 import sys
 
 from cycle_sim.cli import tools as clitools
+
+# One BLAS thread unless the user asks otherwise (set before numpy loads): the
+# algebra here is 30 x 30 matrices and small products, where OpenBLAS's
+# threads only spin against the run (a 5 s ISO 8608 road: 3 ms with one
+# thread, 48 ms median with two on a busy 2-core machine); the parallel
+# work is the ensemble's --threads.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 # Sub-command modules, in the order --help lists them.
 COMMAND_MODULES = [

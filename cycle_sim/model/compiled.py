@@ -496,7 +496,7 @@ class CompiledRHS:
             self._p = np.zeros(max(len(meta["outputs"]), 1))
             self._pp = self._p.ctypes.data
         elif part == "batch":
-            lib.rk4_batch.argtypes = [ci, dbl, vp, vp, ci, dbl, ci, ci, ci, vp, vp, vp, vp, vp, vp]
+            lib.rk4_batch.argtypes = [ci, dbl, vp, vp, ci, dbl, ci, ci, ci, vp, vp, vp, vp, vp, vp, ci, vp, vp]
             lib.rk4_batch.restype = ci
             lib.rk4_batch_v.argtypes = lib.rk4_batch.argtypes
             lib.rk4_batch_v.restype = ci
@@ -593,7 +593,8 @@ class CompiledRHS:
         st = self._rk4(float(t), self._px, self._pu, float(dt), int(nsteps), self._pdone)
         return self._x[:self.n].copy(), st, int(self._done[0])
 
-    def rk4_batch(self, t, X, U, dt, nsteps, every=1, sel=(), limits=None, record=True, simd=True):
+    def rk4_batch(self, t, X, U, dt, nsteps, every=1, sel=(), limits=None, record=True, simd=True,
+                  row_inputs=(), R=None):
         """An ensemble in one C call (part "batch", built on first use):
         ``X`` (runs x n, updated in place), inputs ``U`` held per run (runs x
         nu) or shared (nu,).  Returns (rec (runs x rows x len(sel)) or None,
@@ -601,7 +602,9 @@ class CompiledRHS:
         3 limit), done steps); see ``emit_c.BATCH``.  The C loop runs
         without the GIL (ctypes), so threads may run chunks in parallel.
         ``simd``: two runs at a time on vectors (``rk4_batch_v``; each run
-        bit for bit as with ``simd=False``, the scalar loop)."""
+        bit for bit as with ``simd=False``, the scalar loop).  ``row_inputs``
+        (input indices) and ``R`` (runs x nsteps x len(row_inputs)): those
+        inputs per run and step, held over the step (a road per run)."""
         if "batch" not in self._libs:
             self._part("batch")
         X = np.asarray(X)
@@ -628,9 +631,16 @@ class CompiledRHS:
         peak = np.zeros((runs, max(k, 1)))
         status = np.zeros(runs, dtype=np.intc)
         done = np.zeros(runs, dtype=np.intc)
+        rsel = np.ascontiguousarray(row_inputs, dtype=np.intc)
+        nr = len(rsel)
+        if nr:
+            R = np.ascontiguousarray(R, dtype=float)
+            if R.shape != (runs, nsteps, nr) or rsel.min() < 0 or rsel.max() >= self.nu:
+                raise ValueError(f"R: expected shape ({runs}, {nsteps}, {nr}) for inputs {list(rsel)} of {self.nu}")
         (self._batch_v if simd else self._batch)(runs, float(t), X.ctypes.data, U.ctypes.data, stride, float(dt), nsteps, every, k,
                     sel_p.ctypes.data, None if lim is None else lim.ctypes.data,
-                    None if rec is None else rec.ctypes.data, peak.ctypes.data, status.ctypes.data, done.ctypes.data)
+                    None if rec is None else rec.ctypes.data, peak.ctypes.data, status.ctypes.data, done.ctypes.data,
+                    nr, rsel.ctypes.data if nr else None, R.ctypes.data if nr else None)
         return rec, peak[:, :k], status, done
 
     def call_complex(self, t, x, inputs=None):

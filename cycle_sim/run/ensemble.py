@@ -83,7 +83,7 @@ class EnsembleResult:
     final: np.ndarray              # (runs, n_states): last state (before the failing step)
     status: np.ndarray             # (runs,) 0 ok, 1 singular, 2 non-finite, 3 limit
     done: np.ndarray               # (runs,) steps completed
-    draws: dict                    # column name -> (runs,) values (parameters, then d_<state>)
+    draws: dict                    # column name -> (runs,) values (parameters, d_<state>, road_seed)
     group: np.ndarray              # (runs,) group index
     state_names: list
     summary: dict = field(default_factory=dict)
@@ -133,9 +133,10 @@ def _stats(v):
             "p05": float(p[0]), "p50": float(p[1]), "p95": float(p[2]), "max": float(v.max())}
 
 
-def _numpy_batch(model, X, U, dt, nsteps, every, sel, limits):
+def _numpy_batch(model, X, U, dt, nsteps, every, sel, limits, row_inputs=(), R=None):
     """The reference path: each run stepped by ``integrate.rk4_step`` on numpy,
-    with the bookkeeping of ``rk4_batch`` (same recording, peaks, limits)."""
+    with the bookkeeping of ``rk4_batch`` (same recording, peaks, limits, and
+    the inputs ``row_inputs`` of step s of run r from ``R[r, s]``)."""
     from cycle_sim.model.integrate import rk4_step
 
     runs, k = len(X), len(sel)
@@ -146,11 +147,13 @@ def _numpy_batch(model, X, U, dt, nsteps, every, sel, limits):
     done = np.zeros(runs, dtype=np.intc)
     for r in range(runs):
         x = X[r].copy()
-        u = U[r]
+        u = np.array(U[r], dtype=float)
         rec[r, 0] = x[sel]
         peak[r] = np.abs(x[sel])
         row, st, s = 1, 0, 0
         while s < nsteps:
+            if len(row_inputs):
+                u[list(row_inputs)] = R[r, s]
             try:
                 x_new = rk4_step(model, s * dt, x, dt, u, fast=False)
             except NumericalError:
@@ -174,8 +177,33 @@ def _numpy_batch(model, X, U, dt, nsteps, every, sel, limits):
     return rec, peak, status, done
 
 
+ROAD_CHUNK = 64      # runs per C call when each run has a road of its own (bounds the input rows' memory)
+
+
+def _road_rows(model, x0, u0, road, seeds, speed, step, nsteps):
+    """(input indices, rows (runs x nsteps x inputs)): each run's road heights
+    along the straight path (``inputs.road_parts`` from the group's start),
+    an ISO 8608 road with the run's own seed."""
+    from cycle_sim.run.inputs import road_parts
+    from cycle_sim.world.road import make_profile
+
+    parts = road_parts(model, x0, u0, make_profile(road, "--road"), speed)
+    if not parts:
+        raise ConfigError(f"{model.name}: --road needs wheels with a road input (the machine's wheels.road_input)")
+    cols = [model.inputs.index(p.input) for p in parts]
+    R = np.empty((len(seeds), nsteps, len(parts)))
+    k = np.arange(nsteps)
+    t = k * step
+    for i, sd in enumerate(seeds):
+        profile = make_profile({**road, "seed": int(sd)}, "--road") if sd is not None else parts[0].profile
+        for j, part in enumerate(parts):
+            part.profile = profile
+            R[i, :, j] = part.add(k, t, step)
+    return cols, R
+
+
 def run_ensemble(machine, speed, count, duration, step=1e-3, perturb=None, vary=None, levels=5, seed=None,
-                 sample=0.005, limits=None, fast=None, threads=1):
+                 sample=0.005, limits=None, fast=None, threads=1, road=None):
     """``count`` runs of ``duration`` s from straight running at ``speed``
     (see the module docstring); returns an :class:`EnsembleResult` with its
     ``summary`` filled (statistics, failures, throughput).
@@ -184,6 +212,10 @@ def run_ensemble(machine, speed, count, duration, step=1e-3, perturb=None, vary=
     compiled path when a kernel can be had, else numpy after a warning).
     ``limits``: {state: |value| that stops a run}; default roll and steer 1 rad.
     ``threads``: chunks of runs stepped in parallel (the C loop releases the GIL).
+    ``road``: a road description (``world.road.road_spec``) under the wheels,
+    sampled along the straight path at the speed; an ISO 8608 road gets a
+    seed per run (drawn after the perturbations; ``draws['road_seed']``), so
+    every run rides a road of its own.
     """
     from cycle_sim.model.compiled import batch_kernel
     from cycle_sim.model.equilibrium import operating_state
@@ -241,6 +273,8 @@ def run_ensemble(machine, speed, count, duration, step=1e-3, perturb=None, vary=
         if s not in names or not v > 0:
             raise ConfigError(f"limit {s}={v}: expected a state of {models[0].name} and a positive value")
     signals = ["roll", "steer"] + [s for s in ("roll_rate", "steer_rate") if s in names]
+    if road is not None:        # a straight road moves the machine in its plane: pitch rate is the response
+        signals += [s for s in ("pitch_rate",) if s in names]
     signals += [s for s in limits if s not in signals]
     sel = [names.index(s) for s in signals]
     lim = np.array([limits.get(s, np.inf) for s in signals])
@@ -257,6 +291,13 @@ def run_ensemble(machine, speed, count, duration, step=1e-3, perturb=None, vary=
         X[:, names.index(s)] += d
         draws[f"d_{s}"] = d
     X0 = X.copy()
+    road_seeds = None
+    if road is not None:
+        from cycle_sim.world.road import road_spec
+        road = road_spec(road, "--road")
+        if road["type"] == "iso8608":
+            road_seeds = rng.integers(0, 2 ** 31 - 1, size=count)
+            draws["road_seed"] = road_seeds
 
     nsteps = int(round(duration / step))
     every = max(1, int(round(sample / step)))
@@ -274,6 +315,30 @@ def run_ensemble(machine, speed, count, duration, step=1e-3, perturb=None, vary=
         rows_g = np.flatnonzero(group == g)
         Xg = np.ascontiguousarray(X[rows_g])
         Ug = np.ascontiguousarray(U[rows_g])
+        if road is not None:
+            # a road per run: its input rows in chunks of runs, one C call each
+            x0g, u0g = starts[g]
+            chunks = [rows_g[i:i + ROAD_CHUNK] for i in range(0, len(rows_g), ROAD_CHUNK)]
+
+            def one_road(ix, model=model, kern=kern, x0g=x0g, u0g=u0g):
+                cols, R = _road_rows(model, x0g, u0g, road, road_seeds[ix] if road_seeds is not None else [None] * len(ix),
+                                     speed, step, nsteps)
+                Xc = np.ascontiguousarray(X[ix])
+                if kern is None:
+                    res = _numpy_batch(model, Xc, U[ix], step, nsteps, every, sel, lim, cols, R)
+                else:
+                    res = kern.rk4_batch(0.0, Xc, np.ascontiguousarray(U[ix]), step, nsteps, every, sel, lim,
+                                         row_inputs=cols, R=R)
+                X[ix] = Xc
+                return res
+            if threads == 1 or len(chunks) == 1:
+                parts = [one_road(ix) for ix in chunks]
+            else:
+                with ThreadPoolExecutor(threads) as ex:
+                    parts = list(ex.map(one_road, chunks))
+            out = tuple(np.concatenate([p[i] for p in parts]) for i in range(4))
+            rec[rows_g], peak[rows_g], status[rows_g], done[rows_g] = out
+            continue
         if kern is None:
             out = _numpy_batch(model, Xg, Ug, step, nsteps, every, sel, lim)
         else:
@@ -307,13 +372,15 @@ def run_ensemble(machine, speed, count, duration, step=1e-3, perturb=None, vary=
     res.summary = {
         "machine": models[0].name, "speed_m_s": float(speed), "count": count, "duration_s": float(duration),
         "step_s": float(step), "sample_s": float(every * step), "seed": seed, "path": path, "threads": threads,
-        "perturb": perturb, "vary": {p: {"lo": lo, "hi": hi, "levels": grid[p].tolist()} for p, (lo, hi) in vary.items()},
+        "perturb": perturb, "road": road, "vary": {p: {"lo": lo, "hi": hi, "levels": grid[p].tolist()} for p, (lo, hi) in vary.items()},
         "groups": len(models), "setup_seconds": setup_s,
         "limits": {s: float(v) for s, v in limits.items()},
         "steps": steps, "wall_seconds": wall, "cpu_seconds": cpu,
         "steps_per_second": steps / wall if wall > 0 else None,
         "steps_per_cpu_second": steps / cpu if cpu > 0 else None,
         "peak_roll_rad": _stats(peak[ok, 0]), "peak_steer_rad": _stats(peak[ok, 1]),
+        **({"peak_pitch_rate_rad_s": _stats(peak[ok, signals.index("pitch_rate")])}
+           if road is not None and "pitch_rate" in signals else {}),
         **{f"decay_{s}_1_s": _stats(v) for s, v in decay.items()},
         "failures": {"count": int((~ok).sum()), **{STATUS[c]: int((status == c).sum()) for c in (1, 2, 3)},
                      "runs": np.flatnonzero(~ok)[:20].tolist()},

@@ -1,5 +1,6 @@
-"""Input schedules as data (issue 19): steer pulses, steps, sines and
-piecewise-linear tables (from a CSV) added to a run's held inputs.
+"""Input schedules as data (issue 19): steer pulses, steps, sines,
+piecewise-linear tables (from a CSV) and road profiles sampled along the path,
+added to a run's held inputs.
 
 A :class:`Schedule` gives the inputs at the RK4 samples t_k = k * dt in one
 array (:meth:`Schedule.rows`: one row per sample, held over the step that
@@ -77,6 +78,62 @@ class Table:
 
     def add(self, k, t, dt):
         return np.interp(t, self.times, self.values)
+
+
+@dataclass
+class RoadHeight:
+    """The road under one wheel, sampled along the straight path: the height
+    ``profile.height(s0 + speed * t_k)`` (``cycle_sim.world.road``) set on
+    the wheel's road input, ``s0`` the contact's x at the start.  This is the
+    input-schedule form of a road (a constant-speed run, the random-vibration
+    view); the lockstep graph queries the road at the contact points every
+    exchange instead, and both agree while the speed holds (tests)."""
+    input: str
+    profile: object
+    s0: float
+    speed: float
+
+    def add(self, k, t, dt):
+        t = np.asarray(t, dtype=float).reshape(-1)
+        uniform = getattr(self.profile, "height_uniform", None)
+        if uniform is not None and len(t) > 64 and np.array_equal(k, np.arange(len(t))):
+            return uniform(self.s0, self.speed * dt, len(t))      # the whole run's samples at once
+        return np.asarray(self.profile.height(self.s0 + self.speed * t), dtype=float).reshape(-1)
+
+
+def road_parts(model, x0, inputs0, profile, speed) -> List[RoadHeight]:
+    """One :class:`RoadHeight` per wheel with a road input, from the contact
+    points at (x0, inputs0)."""
+    from cycle_sim.model.poses import poses
+
+    contacts = poses(model, np.asarray(x0, dtype=float), np.asarray(inputs0, dtype=float)).contacts
+    parts = []
+    for wheel, c in zip(model.wheels, contacts):
+        if wheel.road_input is not None and wheel.road_input in model.inputs:
+            parts.append(RoadHeight(wheel.road_input, profile, float(np.real(c["point"][0])), float(speed)))
+    return parts
+
+
+def parse_road(text: str, where: str = "--road") -> dict:
+    """``KEY=VALUE[,KEY=VALUE...]`` (the keys of a scenario's ``road:`` block,
+    e.g. ``type=iso8608,iso_class=B,seed=3``) as a validated road description."""
+    import yaml
+
+    from cycle_sim.world.road import road_spec
+
+    spec = {}
+    for item in filter(None, (i.strip() for i in text.split(","))):
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"{where} {text!r}: expected KEY=VALUE[,KEY=VALUE...], e.g. type=sine,amplitude=0.01,"
+                              f"wavelength=5")
+        try:
+            spec[key.strip()] = yaml.safe_load(value.strip()) if value.strip() else ""
+        except yaml.YAMLError:
+            spec[key.strip()] = value.strip()
+    if "type" in spec and spec["type"] is not None:
+        spec["type"] = str(spec["type"])
+    return road_spec(spec, where)
 
 
 def read_table(path: str) -> List[Table]:

@@ -218,6 +218,27 @@ class ISO8608(RoadProfile):
         w, _ = self._fade(u)
         return np.where(u >= 0, w * raw, 0.0)
 
+    def height_uniform(self, s0: float, ds: float, n: int) -> np.ndarray:
+        """``height`` at s0 + k ds, k = 0..n-1, by angle addition in blocks:
+        cos(a_q + b_r) = cos a_q cos b_r - sin a_q sin b_r with k = B q + r
+        turns waves x n cosines into waves x (n/B + B) and two matrix
+        products (a 20 s run at 1 ms: 20 000 samples of 400 waves in ~10 ms
+        instead of ~0.3 s; the same values to rounding, tests)."""
+        n = int(n)
+        if n <= 0:
+            return np.zeros(0)
+        B = max(1, int(math.ceil(math.sqrt(n))))
+        q = np.arange(-(-n // B))
+        r = np.arange(B)
+        w = 2 * np.pi * self.frequencies
+        a = np.outer(q * (B * ds), w) + (w * (s0 - self.start) + self.phases)      # (blocks, waves)
+        b = np.outer(r * ds, w)                                                     # (B, waves)
+        raw = (np.cos(a) * self.amplitudes) @ np.cos(b).T - (np.sin(a) * self.amplitudes) @ np.sin(b).T
+        raw = raw.reshape(-1)[:n]
+        u = s0 + np.arange(n) * ds - self.start
+        fade, _ = self._fade(u)
+        return np.where(u >= 0, fade * raw, 0.0)
+
     def slope(self, s):
         s = np.atleast_1d(np.asarray(s, dtype=float))
         u = s - self.start

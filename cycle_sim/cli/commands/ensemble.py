@@ -37,6 +37,9 @@ def register(sub):
     p.add_argument("--roll-limit", type=float, default=1.0, metavar="RAD", help="|roll| that ends a run (default 1)")
     p.add_argument("--steer-limit", type=float, default=1.0, metavar="RAD", help="|steer| that ends a run (default 1)")
     p.add_argument("--threads", type=int, default=1, metavar="K", help="runs stepped in K threads (default 1)")
+    p.add_argument("--road", metavar="KEY=VALUE,...",
+                   help="a road under the wheels along the straight path (the keys of a scenario's road block, e.g. "
+                        "type=iso8608,iso_class=C): an ISO 8608 road gets a seed per run, drawn from --seed")
     p.add_argument("--numpy", action="store_true", help="the numpy reference path instead of the compiled one")
     p.add_argument("-o", "--out", metavar="DIR", help="write summary.json, runs.csv and ensemble.png into DIR")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
@@ -54,13 +57,17 @@ def run(args):
         vary[name] = (lo, hi)
     if args.count <= 0:
         raise ConfigError(f"--count {args.count}: expected a positive number of runs")
+    road = None
+    if args.road:
+        from cycle_sim.run.inputs import parse_road
+        road = parse_road(args.road)
     for opt, v in (("--roll-limit", args.roll_limit), ("--steer-limit", args.steer_limit)):
         if not v > 0:
             raise ConfigError(f"{opt} {v}: expected a positive angle in rad")
     res = run_ensemble(args.machine, args.speed, args.count, args.duration, step=args.step, perturb=perturb,
                        vary=vary, levels=args.levels, seed=args.seed, sample=args.sample,
                        limits={"roll": args.roll_limit, "steer": args.steer_limit},
-                       fast=False if args.numpy else None, threads=args.threads)
+                       fast=False if args.numpy else None, threads=args.threads, road=road)
     s = res.summary
     if args.out:
         write_outputs(res, args.out)

@@ -79,6 +79,10 @@ def register(sub):
     p.add_argument("--input-table", metavar="CSV",
                    help="piecewise-linear inputs: header t,INPUT[,INPUT...], values added to the held inputs "
                         "(ends held)")
+    p.add_argument("--road", metavar="KEY=VALUE,...",
+                   help="a road under the wheels, sampled along the straight path at the speed (the keys of a "
+                        "scenario's road block, e.g. type=iso8608,iso_class=B,seed=3 or type=sine,amplitude=0.01,"
+                        "wavelength=5; docs/inputs.md)")
     p.add_argument("--out", metavar="FILE", help="write the run to FILE.npz or FILE.csv")
     p.add_argument("--json", action="store_true", help="print one JSON summary object")
     p.add_argument("--plot", metavar="FILE", help="write time histories (speed, roll, steer, yaw rate, tyre loads, F_check) as PNG, with a CSV of the plotted numbers beside it")
@@ -137,6 +141,13 @@ def run(args):
     parts += [schedules.Step(name, value, start) for name, value, start in args.step_input]
     if args.input_table:
         parts += schedules.read_table(args.input_table)
+    if args.road:
+        from cycle_sim.world.road import make_profile
+        road = make_profile(schedules.parse_road(args.road), "--road")
+        road_parts = schedules.road_parts(model, x0, base, road, args.speed)
+        if not road_parts:
+            raise ModelError(f"{model.name}: --road needs wheels with a road input (the machine's wheels.road_input)")
+        parts += road_parts
     # the inputs as data: evaluated in bulk and held per RK4 step in the compiled run
     schedule = schedules.Schedule(model.inputs, base, run.sim.dt, parts)
 

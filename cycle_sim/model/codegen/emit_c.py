@@ -334,16 +334,21 @@ BATCH = r"""
      after the step that passed it; lim may be NULL, INFINITY = none).
    status[r]: 0 ok, 1 singular solve, 2 non-finite, 3 limit; done[r]: steps
    completed.  Returns the number of runs with a non-zero status.  Each step
-   is exactly rk4()'s, so a run equals the single-run stepper's. */
+   is exactly rk4()'s, so a run equals the single-run stepper's.
+   Time-varying inputs per run (a road profile of its own, say): the nr
+   inputs rsel[] of step s of run r are R[(r * nsteps + s) * nr + j], held
+   over that step (R may be NULL, nr = 0). */
 int rk4_batch(int nruns, double t, double *X, const double *U, int u_stride, double dt, int nsteps, int every,
-              int nsel, const int *sel, const double *lim, double *rec, double *peak, int *status, int *done)
+              int nsel, const int *sel, const double *lim, double *rec, double *peak, int *status, int *done,
+              int nr, const int *rsel, const double *R)
 {
-    enum { N = NSTATES };
+    enum { N = NSTATES, NU = NINPUTS > 0 ? NINPUTS : 1 };
     int failed = 0;
     int rows = nsteps / every + 1;
     for (int r = 0; r < nruns; ++r) {
         double *x = X + (size_t)r * N;
-        const double *u = U + (size_t)r * u_stride;
+        double u[NU];
+        for (int i = 0; i < NU; ++i) u[i] = NINPUTS > 0 ? U[(size_t)r * u_stride + i] : 0.0;
         double *rr = rec ? rec + (size_t)r * rows * nsel : 0;
         double *pk = peak ? peak + (size_t)r * nsel : 0;
         int st = 0, s = 0, row = 0;
@@ -355,6 +360,7 @@ int rk4_batch(int nruns, double t, double *X, const double *U, int u_stride, dou
         row = 1;
         for (s = 0; s < nsteps; ++s) {
             int d = 0;
+            for (int j = 0; j < nr; ++j) u[rsel[j]] = R[((size_t)r * nsteps + s) * nr + j];
             st = rk4(t + s * dt, x, u, dt, 1, &d);
             if (st) break;
             for (int j = 0; j < nsel; ++j) {
@@ -514,7 +520,8 @@ BATCH_VEC = r"""
    that fails or passes a limit is frozen (its state no longer updated) while
    the others go on; the last group is padded with copies of its last run. */
 int rk4_batch_v(int nruns, double t, double *X, const double *U, int u_stride, double dt, int nsteps, int every,
-                int nsel, const int *sel, const double *lim, double *rec, double *peak, int *status, int *done)
+                int nsel, const int *sel, const double *lim, double *rec, double *peak, int *status, int *done,
+                int nr, const int *rsel, const double *R)
 {
     enum { N = NSTATES, NU = NINPUTS > 0 ? NINPUTS : 1 };
     int failed = 0;
@@ -542,6 +549,8 @@ int rk4_batch_v(int nruns, double t, double *X, const double *U, int u_stride, d
         const vd h = VC(dt), hh = VC(0.5 * dt), h6 = VC(dt / 6);
         for (int s = 0; s < nsteps && active; ++s) {
             double ts = t + s * dt;
+            for (int l = 0; l < VW; ++l)
+                for (int j = 0; j < nr; ++j) u[rsel[j]][l] = R[((size_t)lr[l] * nsteps + s) * nr + j];
             int sm = rhs_v(x, u, VC(ts), k1);
             for (int i = 0; i < N; ++i) xt[i] = x[i] + hh * k1[i];
             sm |= rhs_v(xt, u, VC(ts + 0.5 * dt), k2);

@@ -119,12 +119,12 @@ def clock_bytes(t_ns: int) -> bytes:
 
 
 def float64_array_bytes(data) -> bytes:
-    """std_msgs/Float64MultiArray with an empty layout."""
-    w = _Writer()
-    w.u32(0)          # layout.dim: empty sequence
-    w.u32(0)          # layout.data_offset
-    w.f64s([float(v) for v in data])
-    return w.bytes()
+    """std_msgs/Float64MultiArray with an empty layout: encapsulation, dim count 0,
+    data_offset 0, count, 4 bytes of padding (the values 8-aligned in the CDR body),
+    then the values.  One pack per message: it is on /cycle/state and /cycle/outputs
+    at every exchange."""
+    n = len(data)
+    return _HEADER + _F64_HEAD.pack(0, 0, n) + (b"\0\0\0\0" + struct.pack(f"<{n}d", *data) if n else b"")
 
 
 def labelled_layout(label: str, size: int) -> bytes:
@@ -169,9 +169,10 @@ def pose_array_bytes(t_ns: int, frame_id: str, poses) -> bytes:
     w = _Writer()
     w.header(t_ns, frame_id)
     w.u32(len(poses))
-    for p, q in poses:
-        w.f64s([float(p[0]), float(p[1]), float(p[2]), float(q[0]), float(q[1]), float(q[2]), float(q[3])],
-               count=False)
+    if poses:
+        w.align(8)
+        w.buf += struct.pack(f"<{7 * len(poses)}d", *[float(v) for p, q in poses
+                                                      for v in (p[0], p[1], p[2], q[0], q[1], q[2], q[3])])
     return w.bytes()
 
 
@@ -353,11 +354,11 @@ def marker_array_bytes(t_ns: int, frame_id: str, markers) -> bytes:
         w.buf += struct.pack("<4f", *(float(c) for c in colour))
         w.buf += struct.pack("<iI", 0, 0)              # lifetime
         w.buf += b"\0"                                 # frame_locked
-        pts = [float(v) for row in points for v in row]
+        pts = np.ascontiguousarray(points, dtype="<f8").reshape(-1)     # (the bytes of every point at once)
         w.u32(len(pts) // 3)
-        if pts:
+        if len(pts):
             w.align(8)
-            w.buf += struct.pack(f"<{len(pts)}d", *pts)
+            w.buf += pts.tobytes()
         w.u32(0)                                       # colors
         w.string("")                                   # texture_resource
         w.header(0, "")                                # texture: header, format, data

@@ -88,12 +88,9 @@ class RoadNode(Node):
             self.get_logger().error(f"{CONTACTS_TOPIC}: {err}; ignored")
             return
         rows = p.tolist()
-        # the contact frame's x axis (heading): first column of its rotation matrix
-        heading = [(1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qz * qw), 2 * (qx * qz - qy * qw))
-                   for _, _, _, qx, qy, qz, qw in rows]
-        heights, normals = self.surface.query(p[:, :3], heading, t_ns)
-        poses = [((r[0], r[1], h), frames.quaternion_z_to(n)) for r, h, n in zip(rows, heights.tolist(),
-                                                                                  normals.tolist())]
+        heights, normals = self.surface.query_lists([r[:3] for r in rows], [frames.heading(r[3:]) for r in rows],
+                                                    t_ns)
+        poses = [((r[0], r[1], h), frames.quaternion_z_to(n)) for r, h, n in zip(rows, heights, normals)]
         # serialized deterministically (nodes/cdr.py); the same stamp as the request
         self._pub.publish(cdr.pose_array_bytes(t_ns, frame_id, poses))
         self.answered += 1

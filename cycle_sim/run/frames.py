@@ -74,6 +74,13 @@ def quaternion(R) -> Tuple[float, float, float, float]:
     return x / norm, y / norm, z / norm, w / norm
 
 
+def heading(q) -> Tuple[float, float, float]:
+    """The x axis (first column of the rotation) of a unit quaternion (x, y, z, w), scalar
+    math: the road query's heading of a contact frame, per wheel per exchange."""
+    qx, qy, qz, qw = q
+    return 1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qz * qw), 2 * (qx * qz - qy * qw)
+
+
 def matrix_from_quaternion(x, y, z, w) -> np.ndarray:
     """Rotation matrix of a unit quaternion (x, y, z, w)."""
     return np.array([
@@ -254,6 +261,7 @@ class TopicView:
         self._ssign = np.array(self.state_signs)
         self._isign = np.array(self.input_signs)
         self._osign = np.array(self.output_signs)
+        self._plans: Dict[Tuple[str, ...], np.ndarray] = {}
         self.base, base_cols = floating_base(model)
         self.joint_cols = [k for k in range(model.n) if k not in base_cols]
         self.joint_names = [model.coord_names[k] for k in self.joint_cols]
@@ -271,10 +279,16 @@ class TopicView:
         return float(data[0]), self._ssign * np.asarray(data[1:], dtype=float)
 
     def outputs(self, t: float, inputs, outputs: Mapping[str, Any]) -> List[float]:
-        vals = dict(outputs or {})
-        vals.update(zip(self.model.inputs, np.asarray(inputs, dtype=float).tolist()))   # inputs win
-        arr = np.real(np.array([vals.get(k, np.nan) for k in self.output_keys]))
-        return [float(t)] + (self._osign * arr).tolist()
+        outputs = outputs or {}
+        keys = tuple(outputs)
+        plan = self._plans.get(keys)
+        if plan is None:      # per set of output names (one per run): where each entry comes from
+            where = {k: i for i, k in enumerate(keys)}
+            where.update({k: len(keys) + j for j, k in enumerate(self.model.inputs)})   # inputs win
+            nan = len(keys) + len(self.model.inputs)
+            plan = self._plans[keys] = np.array([where.get(k, nan) for k in self.output_keys], dtype=np.intp)
+        src = np.array([*outputs.values(), *np.asarray(inputs, dtype=float).tolist(), np.nan])
+        return [float(t)] + (self._osign * np.real(src[plan])).tolist()
 
     def inputs_to_model(self, commands: Mapping[str, float]) -> Dict[str, float]:
         """Commands named by model input, topic signs -> model signs."""

@@ -64,16 +64,17 @@ def _run(sc: Scenario, duration: Optional[float]) -> Dict[str, Any]:
         state = view.state(sim.t, sim.x)
         states.append(state)
         poses = view.contacts(sim.contact_geometry())
-        points = np.array([p for p, _ in poses])
-        heading = np.array([frames.matrix_from_quaternion(*q)[:, 0] for _, q in poses])
-        heights, _ = surface.query(points, heading, sim.t_ns)
-        roads.append([float(h) for h in heights])
+        # as the road node: the points and headings of the contact frames, scalar math
+        heights, _ = surface.query_lists([p.tolist() for p, _ in poses], [frames.heading(q) for _, q in poses],
+                                         sim.t_ns)
+        heights = [float(h) for h in heights]
+        roads.append(heights)
         if ctl is not None:
             t = float(state[0])
             cmd = ctl.command(t, dict(zip(view.state_names, state)))
             cmds.append(cmd)
             commands = view.inputs_to_model(cmd)
-        u = run.inputs(commands, [float(h) for h in heights])
+        u = run.inputs(commands, heights)
         ev = run.evaluate(u)
         outputs.append(view.outputs(sim.t, u, ev.outputs))
         stop, new = run.check(ev.outputs)          # the node's suspension stop, at the same exchange

@@ -46,7 +46,7 @@ import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, Mapping, Optional, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Tuple
 
 import numpy as np
 
@@ -92,6 +92,15 @@ class RoadProfile:
     def slope(self, s: np.ndarray) -> np.ndarray:
         return np.zeros_like(np.asarray(s, dtype=float))
 
+    def at(self, s: List[float]) -> Tuple[List[float], List[float]]:
+        """(heights, slopes) at a few points given as floats: the per-exchange query
+        (two wheels), where numpy's per-call overhead is most of the cost; profiles
+        with a closed form override it with scalar math."""
+        if type(self) is RoadProfile:           # flat
+            return [0.0] * len(s), [0.0] * len(s)
+        return (np.asarray(self.height(s), dtype=float).reshape(-1).tolist(),
+                np.asarray(self.slope(s), dtype=float).reshape(-1).tolist())
+
 
 Flat = RoadProfile
 
@@ -127,6 +136,13 @@ class Sine(RoadProfile):
         s = np.asarray(s, dtype=float)
         k = 2 * np.pi / self.wavelength
         return np.where(s >= self.start, self.amplitude * k * np.cos(k * (s - self.start)), 0.0)
+
+    def at(self, s):
+        a, s0, lam = self.amplitude, self.start, self.wavelength
+        k = 2 * np.pi / lam
+        h = [a * math.sin(2 * np.pi * (v - s0) / lam) if v >= s0 else 0.0 for v in s]
+        d = [a * k * math.cos(k * (v - s0)) if v >= s0 else 0.0 for v in s]
+        return h, d
 
 
 @dataclass
@@ -383,10 +399,13 @@ class RoadSurface:
     def coordinates(self, points: np.ndarray, directions: np.ndarray,
                     t_ns: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray]:
         """Road coordinate s (n,) and horizontal unit tangent (n, 2) of each point."""
+        s, tangent = self._coordinates(np.asarray(points, dtype=float).reshape(-1, 3).tolist(),
+                                       np.asarray(directions, dtype=float).reshape(-1, 3).tolist(), t_ns)
+        return np.array(s, dtype=float), np.array(tangent, dtype=float).reshape(-1, 2)
+
+    def _coordinates(self, pts: List[List[float]], dirs: List[Any], t_ns: Optional[int]):
         # scalar math per point: a handful of contacts per exchange, where numpy's
         # per-call overhead would dominate
-        pts = np.asarray(points, dtype=float).reshape(-1, 3).tolist()
-        dirs = np.asarray(directions, dtype=float).reshape(-1, 3).tolist()
         if t_ns is not None and self._t_ns is not None and t_ns < self._t_ns:
             self.reset()           # the simulation was reset: time went back
         if self._s is not None and len(self._s) != len(pts):
@@ -406,14 +425,21 @@ class RoadSurface:
             self._s, self._last = s, pts
         if t_ns is not None:
             self._t_ns = t_ns
-        return np.array(s, dtype=float), np.array(tangent, dtype=float).reshape(-1, 2)
+        return s, tangent
 
     def query(self, points, directions, t_ns: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray]:
-        s, tangent = self.coordinates(points, directions, t_ns)
-        h = np.asarray(self.profile.height(s), dtype=float).reshape(-1)
-        dh = np.asarray(self.profile.slope(s), dtype=float).reshape(-1)
+        h, normals = self.query_lists(np.asarray(points, dtype=float).reshape(-1, 3).tolist(),
+                                      np.asarray(directions, dtype=float).reshape(-1, 3).tolist(), t_ns)
+        return np.array(h, dtype=float), np.array(normals, dtype=float).reshape(-1, 3)
+
+    def query_lists(self, points: List[List[float]], directions: List[Any], t_ns: Optional[int] = None):
+        """:meth:`query` on plain lists of floats (points [[x, y, z]], directions [(dx, dy, dz)]):
+        (heights [h], normals [(nx, ny, nz)]).  What the road node and the offline loop
+        call per exchange, without numpy arrays in or out."""
+        s, tangent = self._coordinates(points, directions, t_ns)
+        h, dh = self.profile.at(s)
         normals = []
-        for d, (tx, ty) in zip(dh.tolist(), tangent.tolist()):
+        for d, (tx, ty) in zip(dh, tangent):
             k = 1.0 / math.sqrt(1.0 + d * d)         # |(-dh t, 1)| with |t| = 1
             normals.append((-d * tx * k, -d * ty * k, k))
-        return h, np.array(normals, dtype=float).reshape(-1, 3)
+        return h, normals

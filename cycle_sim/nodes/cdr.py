@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import struct
 from functools import lru_cache
-from typing import Any, Callable, Dict, Mapping
+from typing import Any, Callable, Dict, Mapping, Tuple
 
 import numpy as np
 
@@ -176,12 +176,24 @@ def pose_array_bytes(t_ns: int, frame_id: str, poses) -> bytes:
     return w.bytes()
 
 
+_JOINT_HEADS: Dict[Tuple[str, Tuple[str, ...]], bytes] = {}
+
+
 def joint_state_bytes(t_ns: int, frame_id: str, names, position=(), velocity=(), effort=()) -> bytes:
+    key = (frame_id, tuple(names))
+    head = _JOINT_HEADS.get(key)
+    if head is None:          # frame and names: the same every exchange, encoded once
+        w = _Writer()
+        w.header(0, frame_id)
+        w.u32(len(names))
+        for n in names:
+            w.string(n)
+        head = bytes(w.buf[8:])
+        if len(_JOINT_HEADS) < 64:
+            _JOINT_HEADS[key] = head
     w = _Writer()
-    w.header(t_ns, frame_id)
-    w.u32(len(names))
-    for n in names:
-        w.string(n)
+    w.stamp(t_ns)
+    w.buf += head
     for values in (position, velocity, effort):
         w.f64s([float(v) for v in values])
     return w.bytes()

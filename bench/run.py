@@ -1,4 +1,4 @@
-"""All issue-9 performance figures in one run (prints, asserts nothing).
+"""All issue-9 and issue-19 performance figures in one run (prints, asserts nothing).
 
     python bench/run.py [--quick] [--no-graph] [--json FILE]
 
@@ -14,7 +14,12 @@ same run as the baseline of every speed-up claimed:
 - full ROS graph in lockstep at a 1 kHz exchange, one process (>= 2x real
   time) and its peak memory (< 400 MB): from bench/bench_graph.py when it is
   there (else "not available"); the peak is the largest resident set of the
-  benchmark's processes (ru_maxrss of the children).
+  benchmark's processes (ru_maxrss of the children);
+- issue 19, through the commands in fresh processes: start-up (--help < 0.3 s,
+  modes < 0.6 s), `cycle-sim simulate` 20 s at 1 ms (held, --steer-pulse,
+  --road; >= 100x, the numpy path as the baseline), the manoeuvre and the
+  offline thesis controllers (>= 50x), the ensemble (>= 150 000 steps/s) and
+  the root loci against BicycleParameters (bench_sweeps.measure).
 
 ``margin`` is how many times better than the target a figure is (>= 1 meets
 it).  ``--quick`` skips the slow numpy baselines of the analysis tasks.
@@ -246,13 +251,81 @@ def graph(skip):
         if r["how"].startswith("no ROS"):
             continue
         rhs = r.get("rhs", "")
-        target = 2.0 if r["case"].startswith("1 kHz exchange") and r["how"] == "one process" else None
+        # issue 19: 2x at a 1 kHz exchange in both forms (one process, one process per node)
+        target = 2.0 if r["case"].startswith("1 kHz exchange") else None
         base = next((b["sim_per_wall"] for b in rows if b["case"] == r["case"] and b.get("rhs", "") == rhs
                      and b["how"].startswith("no ROS")), None)
         row("graph", f"{r['case']}, {rhs} RHS, {r['how']}", r["sim_per_wall"], "sim s/s", target=target,
             better="higher", note=f"(no-ROS loop: {base:.3g} sim s/s)" if base else "")
     row("graph", "peak memory (largest process)", peak_mb, "MB", target=400.0,
         note="(max resident set over the benchmark's processes)")
+
+
+def issue19(repeats=3):
+    """Issue 19: the figures where users meet them, through the commands (fresh
+    processes; the commands' JSON gives the run's own time, the process wall
+    time is printed beside it)."""
+    from bench_riders import once
+
+    print("issue 19: through the commands (best of %d fresh processes)" % repeats)
+    root = str(HERE.parent)
+
+    def best(argv, key="loop"):
+        once(root, argv)        # warm-up: kernels and rider gains cached, as after a user's first run
+        runs = [r for r in (once(root, argv) for _ in range(repeats)) if r is not None]
+        if not runs:
+            return None
+        return max(runs, key=lambda r: r[key] or 0.0)
+
+    for name, argv, target in (("cycle-analysis --help", ["-m", "cycle_analysis.cli", "--help"], 0.3),
+                               ("cycle-sim --help", ["-m", "cycle_sim.cli.main", "--help"], 0.3),
+                               ("cycle-analysis modes --machine sl2001 --speed 13",
+                                ["-m", "cycle_analysis.cli", "modes", "--machine", "sl2001", "--speed", "13"], 0.6)):
+        walls = []
+        for _ in range(max(repeats, 5)):
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, *argv], cwd=root, capture_output=True,
+                           env=dict(os.environ, PYTHONPATH=root))
+            walls.append(time.perf_counter() - t0)
+        row("issue19", f"start-up: {name}", min(walls), "s", target=target)
+    sim = ["simulate", "--machine", "sl2001", "--speed", "13", "--duration", "20", "--step", "0.001", "--json"]
+    base = with_mode("0", lambda: once(root, sim[:5] + ["--duration", "0.2", "--step", "0.001", "--json"]))
+    base_x = base["loop"] if base else None
+    for name, extra in (("held inputs", []), ("--steer-pulse 10:0.1:0.02", ["--steer-pulse", "10:0.1:0.02"]),
+                        ("--road type=iso8608,iso_class=B", ["--road", "type=iso8608,iso_class=B"])):
+        r = best(sim + extra)
+        if r:
+            row("issue19", f"simulate 20 s, {name}", r["loop"], "x real", target=100 if "road" not in name else None,
+                better="higher", baseline=base_x, note=f"(process wall {r['wall']:.2f} s: {r['sim'] / r['wall']:.0f}x)")
+    for name, argv in (("manoeuvre double_lane_change --speed 15", ["manoeuvre", "double_lane_change", "--speed", "15",
+                                                                    "--json"]),
+                       ("run cornering_13_pitch --offline --step 0.001",
+                        ["run", "cornering_13_pitch", "--offline", "--step", "0.001", "--json"])):
+        r = best(argv)
+        if r:
+            row("issue19", name, r["loop"], "x real", target=50, better="higher",
+                note=f"(process wall {r['wall']:.2f} s: {r['sim'] / r['wall']:.0f}x)")
+    ens = ["ensemble", "--machine", "sl2001", "--speed", "13", "--count", "200", "--duration", "5",
+           "--perturb", "roll=0.01", "--seed", "1", "--json"]
+    rates = []
+    for _ in range(repeats):
+        p = subprocess.run([sys.executable, "-m", "cycle_sim.cli.main", *ens], cwd=root, capture_output=True,
+                           text=True, env=dict(os.environ, PYTHONPATH=root))
+        if p.returncode == 0:
+            js = json.loads(p.stdout)
+            rates.append((js["steps_per_second"], js["steps_per_cpu_second"]))
+    if rates:
+        wall_rate, cpu_rate = max(rates)
+        row("issue19", "ensemble 200 x 5 s, steps per wall s", wall_rate, "steps/s", target=150000, better="higher",
+            note=f"(per CPU s {cpu_rate:,.0f})")
+    try:
+        from bench_sweeps import measure as sweeps
+    except ImportError:
+        sweeps = None
+    if sweeps is not None:
+        for r in sweeps(repeats):
+            row("issue19", r["name"], r["value"], r["unit"], target=r.get("target"), baseline=r.get("baseline"),
+                note=r.get("note", ""))
 
 
 def main(argv=None):
@@ -270,6 +343,7 @@ def main(argv=None):
     rhs_table()
     pure_model()
     analysis(args.quick)
+    issue19()
     if args.json:
         Path(args.json).write_text(json.dumps({"environment": info, "figures": ROWS}, indent=1))
     return 0

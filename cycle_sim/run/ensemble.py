@@ -365,7 +365,8 @@ def run_ensemble(machine, speed, count, duration, step=1e-3, perturb=None, vary=
     steps = int(done.sum())
     ok = status == 0
     path = "c" if all(k is not None for k in kernels) else ("numpy" if all(k is None for k in kernels) else "mixed")
-    decay = {s: decay_rates(t, res.series(s)) for s in signals if s.endswith("_rate")}
+    # free decay of the lateral motions (a road's pitch rate is forced: no decay rate)
+    decay = {s: decay_rates(t, res.series(s)) for s in signals if s in ("roll_rate", "steer_rate")}
     for s in decay:
         decay[s][~ok] = np.nan
     res.decay = decay
@@ -424,7 +425,9 @@ def plot(res, path, sample_runs=20):
 
     ok = res.status == 0
     fig, ax = plt.subplots(2, 2, figsize=(11, 7))
-    for a, s in zip(ax[0], ("roll", "steer")):
+    road = res.summary.get("road") is not None and "pitch_rate" in res.signals
+    # a straight road moves the machine in its plane: pitch rate instead of the (zero) roll
+    for a, s in zip(ax[0], ("pitch_rate", "steer") if road else ("roll", "steer")):
         y = res.series(s)
         if ok.any():
             lo, med, hi = np.nanpercentile(y[ok], [5, 50, 95], axis=0)
@@ -435,10 +438,11 @@ def plot(res, path, sample_runs=20):
         for r in np.flatnonzero(~ok)[:5]:
             a.plot(res.t, y[r], color="C3", lw=0.8)
         a.set_xlabel("t (s)")
-        a.set_ylabel(f"{s} (rad)")
+        a.set_ylabel(f"{s} ({'rad/s' if s.endswith('_rate') else 'rad'})")
         a.legend(loc="upper right", fontsize=8)
-    ax[1, 0].hist(np.degrees(res.peak[ok, 0]), bins=40, color="C0")
-    ax[1, 0].set_xlabel("peak |roll| (deg)")
+    j, what = (res.signals.index("pitch_rate"), "pitch rate") if road else (0, "roll")
+    ax[1, 0].hist(np.degrees(res.peak[ok, j]), bins=40, color="C0")
+    ax[1, 0].set_xlabel(f"peak |{what}| (deg{'/s' if road else ''})")
     ax[1, 0].set_ylabel("runs")
     for i, (s, v) in enumerate(res.decay.items()):
         v = v[np.isfinite(v)]

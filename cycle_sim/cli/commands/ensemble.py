@@ -82,6 +82,10 @@ def run(args):
     if pr.get("n"):
         print(f"peak |roll| median {pr['p50']:.4g} rad (5-95 %: {pr['p05']:.4g} .. {pr['p95']:.4g}), "
               f"peak |steer| median {ps['p50']:.4g} rad (5-95 %: {ps['p05']:.4g} .. {ps['p95']:.4g})")
+    pp = s.get("peak_pitch_rate_rad_s")
+    if pp and pp.get("n"):
+        print(f"road {s['road']['type']}: peak |pitch rate| median {pp['p50']:.4g} rad/s "
+              f"(5-95 %: {pp['p05']:.4g} .. {pp['p95']:.4g})")
     for k, v in s.items():
         if k.startswith("decay_") and v.get("n"):
             print(f"{k[6:-4]} decay rate median {v['p50']:.3g} 1/s (5-95 %: {v['p05']:.3g} .. {v['p95']:.3g})")

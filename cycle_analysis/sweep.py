@@ -10,6 +10,12 @@ a point), speeds and roll angles, and what to compute at each point:
     speeds: [13, 40]
     rolls_deg: [0, 30]
     compute: [modes, margins, bode]        # bode: road_both -> steer peaks
+    ensemble: {count: 200, duration: 3, perturb: {roll: 0.01}, seed: 1}   # with compute: [ensemble]
+
+``ensemble`` points (straight running only) are nonlinear runs: each point is
+one ``cycle_sim.run.ensemble.run_ensemble`` call, its runs stepped together in
+the batched C stepper, and records the distributions of peak roll and steer,
+the decay rates and the failures.
 
 Every point is a pure function of (machine description, point), so a Dask
 worker needs only the package.  Results are cached per point under
@@ -34,14 +40,16 @@ from cycle_sim.errors import ConfigError, CycleSimError
 from cycle_sim.model.machine import load_description
 
 VERSION = 1
-COMPUTE = ("modes", "margins", "bode")
+COMPUTE = ("modes", "margins", "bode", "ensemble")
+# an ensemble point's settings (the ``ensemble`` block), with their defaults
+ENSEMBLE_DEFAULTS = {"count": 100, "duration": 3.0, "step": 1e-3, "perturb": {"roll": 0.01}, "seed": 0, "road": None}
 OMEGA = np.arange(2.0, 100.0, 0.25)
 
 
 def load_spec(path):
     spec = load_yaml(resolve(path, "sweeps"))
     where = str(path)
-    allowed = {"name", "description", "machine", "grid", "speeds", "rolls_deg", "compute", "notes"}
+    allowed = {"name", "description", "machine", "grid", "speeds", "rolls_deg", "compute", "ensemble", "notes"}
     unknown = set(spec) - allowed
     if unknown:
         raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -58,6 +66,12 @@ def load_spec(path):
     bad = [c for c in compute if c not in COMPUTE]
     if bad:
         raise ConfigError(f"{where}: compute: unknown {bad}; expected some of {list(COMPUTE)}")
+    ens = spec.get("ensemble")
+    if ens is not None:
+        if not isinstance(ens, dict) or set(ens) - set(ENSEMBLE_DEFAULTS):
+            raise ConfigError(f"{where}: ensemble: expected a mapping with some of {sorted(ENSEMBLE_DEFAULTS)}")
+        if "ensemble" not in compute:
+            raise ConfigError(f"{where}: ensemble: settings given but 'ensemble' is not under compute")
     desc, _ = load_description(spec["machine"])
     for key in grid:
         _apply(copy.deepcopy(desc), key, grid[key][0], where)       # validate the key path now
@@ -92,12 +106,34 @@ def points(spec):
     return out
 
 
-def point_key(desc, point, compute):
-    blob = json.dumps({"v": VERSION, "desc": desc, "point": point, "compute": sorted(compute)}, sort_keys=True, default=str)
+def ensemble_settings(spec):
+    """The ``ensemble`` block with its defaults, or None without compute: ensemble."""
+    if "ensemble" not in spec.get("compute", []):
+        return None
+    return {**ENSEMBLE_DEFAULTS, **(spec.get("ensemble") or {})}
+
+
+def point_key(desc, point, compute, ensemble=None):
+    blob = json.dumps({"v": VERSION, "desc": desc, "point": point, "compute": sorted(compute),
+                       **({"ensemble": ensemble} if ensemble else {})}, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
-def evaluate_point(desc, point, compute):
+def _ensemble_point(d, point, settings):
+    """The point's ensemble in one batched call (summary statistics only)."""
+    from cycle_sim.run.ensemble import run_ensemble
+
+    if point["roll_deg"] != 0.0:
+        raise ConfigError(f"sweep point at roll {point['roll_deg']:g} deg: an ensemble starts from straight running "
+                          f"(rolls_deg: [0])")
+    res = run_ensemble(d, point["speed"], settings["count"], settings["duration"], step=settings["step"],
+                       perturb=settings["perturb"], seed=settings["seed"], road=settings["road"])
+    s = res.summary
+    keep = ("count", "steps", "steps_per_second", "peak_roll_rad", "peak_steer_rad", "failures")
+    return {**{k: s[k] for k in keep}, **{k: v for k, v in s.items() if k.startswith(("decay_", "peak_pitch"))}}
+
+
+def evaluate_point(desc, point, compute, ensemble=None):
     """One sweep point (pure: description and point in, plain dict out)."""
     from cycle_analysis.bode import bode_at
     from cycle_analysis.rootlocus import straight_running_modes
@@ -107,6 +143,11 @@ def evaluate_point(desc, point, compute):
         _apply(d, key, value)
     result = dict(point)
     try:
+        if "ensemble" in compute:
+            result["ensemble"] = _ensemble_point(d, point, ensemble or ensemble_settings({"compute": compute}))
+        if not set(compute) & {"modes", "margins", "bode"}:
+            result["error"] = None
+            return result
         model, lin0, ml = straight_running_modes(d, point["speed"], roll=math.radians(point["roll_deg"]))
         if "modes" in compute:
             result["modes"] = [{"name": m.name, "re": m.re, "im": m.im, "damping_ratio": m.damping_ratio}
@@ -129,11 +170,11 @@ def evaluate_point(desc, point, compute):
     return result
 
 
-def _cached_call(desc, point, compute, cache_dir):
+def _cached_call(desc, point, compute, cache_dir, ensemble=None):
     """Worker-side task: compute one point and write its cache file."""
-    key = point_key(desc, point, compute)
+    key = point_key(desc, point, compute, ensemble)
     path = Path(cache_dir) / f"{key}.json"
-    result = evaluate_point(desc, point, compute)
+    result = evaluate_point(desc, point, compute, ensemble)
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(result))
     os.replace(tmp, path)
@@ -148,12 +189,13 @@ def run_sweep(spec_path, out_dir, scheduler="local", workers=None, progress=None
     cache = out / "cache"
     cache.mkdir(parents=True, exist_ok=True)
     pts = points(spec)
-    keys = [point_key(desc, p, compute) for p in pts]
+    ens = ensemble_settings(spec)
+    keys = [point_key(desc, p, compute, ens) for p in pts]
     missing = [(p, k) for p, k in zip(pts, keys) if not (cache / f"{k}.json").exists()]
     if missing:
         if scheduler == "serial":
             for i, (p, _) in enumerate(missing):
-                _cached_call(desc, p, compute, str(cache))
+                _cached_call(desc, p, compute, str(cache), ens)
                 if progress:
                     progress(i + 1, len(missing))
         else:
@@ -167,7 +209,8 @@ def run_sweep(spec_path, out_dir, scheduler="local", workers=None, progress=None
             else:
                 raise ConfigError(f"--scheduler {scheduler!r}: expected local, serial or tcp://HOST:PORT")
             try:
-                futures = [client.submit(_cached_call, desc, p, compute, str(cache), pure=False) for p, _ in missing]
+                futures = [client.submit(_cached_call, desc, p, compute, str(cache), ens, pure=False)
+                           for p, _ in missing]
                 for i, fut in enumerate(as_completed(futures)):
                     fut.result()
                     if progress:
@@ -184,20 +227,33 @@ def run_sweep(spec_path, out_dir, scheduler="local", workers=None, progress=None
     return results, counts
 
 
+ENSEMBLE_COLUMNS = (("ens_peak_roll_p50", ("peak_roll_rad", "p50")), ("ens_peak_roll_p95", ("peak_roll_rad", "p95")),
+                    ("ens_decay_roll_rate_p50", ("decay_roll_rate_1_s", "p50")), ("ens_failures", ("failures", "count")))
+
+
 def write_table(results, path):
+    """One row per (point, mode); an ensemble sweep adds its statistics as
+    columns (one row per point when it computes no modes)."""
     import csv
     keys = sorted({k for r in results for k in r["params"]})
+    ens = any(r.get("ensemble") for r in results)
+    extra = [c for c, _ in ENSEMBLE_COLUMNS] if ens else []
+
+    def ens_cells(r):
+        e = r.get("ensemble") or {}
+        return [(e.get(a) or {}).get(b, "") for _, (a, b) in ENSEMBLE_COLUMNS] if ens else []
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(keys + ["speed", "roll_deg", "mode", "re", "im", "damping_ratio", "peak_db", "error"])
+        w.writerow(keys + ["speed", "roll_deg", "mode", "re", "im", "damping_ratio", "peak_db", "error"] + extra)
         for r in results:
             base = [r["params"][k] for k in keys] + [r["speed"], r["roll_deg"]]
-            if r.get("error"):
-                w.writerow(base + ["", "", "", "", "", r["error"]])
+            if r.get("error") or not r.get("modes"):
+                w.writerow(base + ["", "", "", "", "", r.get("error") or ""] + ens_cells(r))
                 continue
             peaks = {p["mode"]: p["magnitude_db"] for p in r.get("peaks", [])}
             for m in r.get("modes", []):
-                w.writerow(base + [m["name"], m["re"], m["im"], m["damping_ratio"], peaks.get(m["name"], ""), ""])
+                w.writerow(base + [m["name"], m["re"], m["im"], m["damping_ratio"], peaks.get(m["name"], ""), ""]
+                           + ens_cells(r))
 
 
 def plot_heatmap(results, ax=None, mode="wobble", x="speed"):

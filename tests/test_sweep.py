@@ -53,3 +53,34 @@ def test_shipped_specs_are_valid():
     for name in names:
         spec, _ = load_spec(name)
         assert points(spec)
+
+
+def test_ensemble_points_run_batched_and_agree_with_the_linear_wobble(tmp_path):
+    """compute: [modes, ensemble]: at each steering-damper setting the batched
+    nonlinear runs' roll-rate envelope grows where the linear wobble is unstable
+    (half the damper at 13 m/s, re +1.4) and decays where it is stable, and a
+    point equals run_ensemble called directly with the point's machine."""
+    import copy
+
+    import numpy as np
+
+    from cycle_analysis.sweep import _apply
+    from cycle_sim.run.ensemble import run_ensemble
+
+    path = tmp_path / "runs.yaml"
+    path.write_text("name: runs\nmachine: sl2001\ngrid:\n  Cp_str: [3.7, 7.4]\nspeeds: [13]\nrolls_deg: [0]\n"
+                    "compute: [modes, ensemble]\n"
+                    "ensemble: {count: 16, duration: 3.0, perturb: {roll: 0.01, steer_rate: 0.05}, seed: 3}\n")
+    results, counts = run_sweep(path, tmp_path / "out", scheduler="serial")
+    assert counts["failed"] == 0
+    for r in results:
+        wobble = [m for m in r["modes"] if m["name"] == "wobble"][0]
+        growth = r["ensemble"]["decay_roll_rate_1_s"]["p50"]
+        assert np.sign(growth) == np.sign(wobble["re"]), (r["params"], growth, wobble["re"])
+        assert r["ensemble"]["count"] == 16 and r["ensemble"]["steps"] == 16 * 3000
+    _, desc = load_spec(path)
+    d = _apply(copy.deepcopy(desc), "Cp_str", 3.7)
+    direct = run_ensemble(d, 13.0, 16, 3.0, perturb={"roll": 0.01, "steer_rate": 0.05}, seed=3).summary
+    assert direct["peak_roll_rad"] == results[0]["ensemble"]["peak_roll_rad"]
+    header = (tmp_path / "out" / "results.csv").read_text().splitlines()[0]
+    assert header.endswith("ens_peak_roll_p50,ens_peak_roll_p95,ens_decay_roll_rate_p50,ens_failures")

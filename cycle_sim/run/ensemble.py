@@ -241,7 +241,7 @@ def run_ensemble(machine, speed, count, duration, step=1e-3, perturb=None, vary=
     for p, (lo, hi) in vary.items():
         if lo > hi:
             raise ConfigError(f"--vary {p}={lo:g}:{hi:g}: LO > HI")
-    desc, _ = load_description(machine)
+    desc = machine if isinstance(machine, dict) else load_description(machine)[0]    # a name, a path or a description
     known = sorted((desc.get("parameters") or {}).keys())
     for p in vary:
         if p not in known:

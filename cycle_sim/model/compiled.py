@@ -157,6 +157,16 @@ def host_cflags():
     return list(_host_flags)
 
 
+def _part_flags(part):
+    """PART_FLAGS[part], and for the ensemble stepper four runs per vector
+    where AVX2 has the registers for them (``-DVW=4``: 1.4x the two-lane
+    loop, measured; a function of the host flags, which the key holds)."""
+    flags = list(PART_FLAGS[part])
+    if part == "batch" and "-mavx2" in host_cflags():
+        flags.append("-DVW=4")
+    return flags
+
+
 _host_flags = None
 _source_hash = None
 
@@ -253,7 +263,7 @@ def _build(model, key, part, directory):
         c_file = Path(tmp) / f"{stem}.c"
         c_file.write_text(src)
         so_tmp = Path(tmp) / f"{stem}.so"
-        proc = subprocess.run([cc, *PART_FLAGS[part], *CFLAGS, *host_cflags(), *extra_cflags(), "-o", str(so_tmp), str(c_file), "-lm"],
+        proc = subprocess.run([cc, *_part_flags(part), *CFLAGS, *host_cflags(), *extra_cflags(), "-o", str(so_tmp), str(c_file), "-lm"],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             raise CompileError(f"{cc} failed on the generated code: {proc.stderr.strip()[:500]}")
@@ -601,8 +611,9 @@ class CompiledRHS:
         peak |x| (runs x len(sel)), status (0 ok, 1 singular, 2 non-finite,
         3 limit), done steps); see ``emit_c.BATCH``.  The C loop runs
         without the GIL (ctypes), so threads may run chunks in parallel.
-        ``simd``: two runs at a time on vectors (``rk4_batch_v``; each run
-        bit for bit as with ``simd=False``, the scalar loop).  ``row_inputs``
+        ``simd``: VW runs at a time on vectors (``rk4_batch_v``, VW = 4 with
+        AVX2, else 2; each run bit for bit as with ``simd=False``, the
+        scalar loop).  ``row_inputs``
         (input indices) and ``R`` (runs x nsteps x len(row_inputs)): those
         inputs per run and step, held over the step (a road per run)."""
         if "batch" not in self._libs:

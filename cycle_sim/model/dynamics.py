@@ -22,7 +22,7 @@ from cycle_sim.errors import ModelError, NumericalError
 from cycle_sim.model.bias_forces import bias_forces
 from cycle_sim.model.contact import wheel_geometry
 from cycle_sim.model.kinematics import positions, qdot, velocities
-from cycle_sim.model.linalg import solve
+from cycle_sim.model.linalg import solve, solve_spd
 from cycle_sim.model.mass_matrix import body_inertias, mass_matrix
 
 
@@ -85,7 +85,7 @@ def evaluate(model, t, x, inputs=None, want_outputs=False):
     M = mass_matrix(model, kin, I6)
     h = bias_forces(model, kin, I6, f_ext) - tau
     if amat is None:
-        udot = solve(M, -h)
+        udot = solve_spd(M, -h)                      # the mass matrix
         udot_R = udot
     else:
         _, A_D, A_R = amat
@@ -98,7 +98,7 @@ def evaluate(model, t, x, inputs=None, want_outputs=False):
         T[model.dep] = -X
         s = np.zeros(model.n, dtype=dtype)
         s[model.dep] = -y
-        udot_R = solve(T.T @ M @ T, -T.T @ (h + M @ s))
+        udot_R = solve_spd(T.T @ M @ T, -T.T @ (h + M @ s))     # the reduced mass matrix
         udot = T @ udot_R + s
     xdot = np.concatenate([qdot(model, q, u), udot_R, zdot])
     if want_outputs:

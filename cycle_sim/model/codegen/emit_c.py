@@ -393,7 +393,9 @@ int rk4_batch(int nruns, double t, double *X, const double *U, int u_stride, dou
 # scalar kernel bit for bit; masks (-1/0 per lane) stand for the int booleans.
 
 VEC_PRELUDE = r"""
+#ifndef VW
 #define VW 2
+#endif
 typedef double vd __attribute__((vector_size(8 * VW)));
 typedef long vl __attribute__((vector_size(8 * VW)));   /* the element type of a double comparison (LP64) */
 #define VC(c) (((vd){0}) + (c))

@@ -226,10 +226,8 @@ def state_matrices(model, states, inputs):
         lins = [linearise(model, x, u) for x, u in zip(states, inputs)]
         return np.array([lin.A for lin in lins]), lins[-1].state_names, lins[-1]
     n = model.n
-    jacs = [kern.jacobian(0.0, x, u) for x, u in zip(states, inputs)]
-    full = np.array([a for a, _ in jacs])
+    full = kern.jacobians(0.0, states, inputs)      # A only: one C call per point, no B columns
     ign = [i for i in range(n) if model.ignorable[i]]
-    A = np.empty((len(states),) + (0, 0))
     groups = {}
     for k, x in enumerate(states):
         groups.setdefault(x[:n].tobytes(), []).append(k)
@@ -237,16 +235,21 @@ def state_matrices(model, states, inputs):
     for key, idx in groups.items():
         keep, rows, T, red = _reduction(model, states[idx[0]][:n])
         if ign:
-            for k in idx:
+            # linearise's check, over the whole group at once (the message from the per-point one)
+            sub = full[idx]
+            scale = np.maximum(1.0, np.abs(sub).max(axis=(1, 2)))
+            leak = np.abs(sub[:, keep][:, :, ign]).max(axis=(1, 2)) if keep else np.zeros(len(idx))
+            for k in np.asarray(idx)[leak > 1e-8 * scale]:
                 _check_ignorable(model, full[k], keep, ign)
         kept = np.asarray(keep)[rows]
-        part = full[np.ix_(idx, kept, keep)] @ T
+        part = (full[idx] if len(idx) < len(states) else full)[:, kept][:, :, keep] @ T
         if out is None:
             out = np.empty((len(states),) + part.shape[1:])
         out[idx] = part
-    # the last point's LinearModel from the same Jacobians (no second reduction)
+    # the last point's LinearModel (its B from one more call; no second reduction)
     nx, nu = len(states[-1]), len(inputs[-1])
+    A_last, B_last = kern.jacobian(0.0, states[-1], inputs[-1])
     last = _reduced(model, _reduction(model, states[-1][:n]) if key != states[-1][:n].tobytes() else (keep, rows, T, red),
-                    jacs[-1][0], jacs[-1][1], np.zeros((0, nx)), np.zeros((0, nu)), [],
+                    A_last, B_last, np.zeros((0, nx)), np.zeros((0, nu)), [],
                     {"x0": states[-1], "inputs0": inputs[-1], "t": 0.0})
     return out, last.state_names, last

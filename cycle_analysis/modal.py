@@ -186,26 +186,111 @@ def modes(lin, sort=True):
 
 def modes_of_matrices(matrices, state_names, sort=True, eig=None):
     """``modes`` of several state matrices with the same states (a sweep):
-    one batched eigen-decomposition; ``eig`` = (eigenvalues, vectors) of the
-    stack when already computed."""
+    one batched eigen-decomposition, participation and classification
+    computed for the whole stack at once; ``eig`` = (eigenvalues, vectors) of
+    the stack when already computed."""
     A = np.asarray(matrices)
     lam_all, vec_all = eig if eig is not None else np.linalg.eig(A)
+    lam_all, vec_all = np.asarray(lam_all), np.asarray(vec_all)
     try:
         left_all = np.linalg.inv(vec_all)
     except np.linalg.LinAlgError:
         left_all = np.array([_left(v) for v in vec_all])
     names, R = _role_matrix(state_names)
+    p = np.abs(vec_all * np.swapaxes(left_all, 1, 2))
+    shares = R @ (p / p.sum(axis=1, keepdims=True))          # (points, roles, modes)
+    labels = _classify_all(lam_all, names, shares)
+    if labels is None:                                       # NaN shares: the scalar rules decide
+        return [_modes_one(lam, vecs, left, names, R, sort) for lam, vecs, left in zip(lam_all, vec_all, left_all)]
+    im, re = lam_all.imag, lam_all.real
+    kept = ~(im < -1e-12)                                    # one entry per conjugate pair
+    if sort:
+        big = np.where(kept, 0.0, np.inf)                    # dropped entries sort last
+        order = np.lexsort((re + big, np.abs(im) + big), axis=-1)
+    else:
+        order = np.argsort(~kept, axis=-1, kind="stable")
+    counts = kept.sum(axis=1)
+    part_rows = np.swapaxes(shares, 1, 2).tolist()
+    lam_list = lam_all.tolist()
     out_all = []
-    for lam, vecs, left in zip(lam_all, vec_all, left_all):
-        parts = _participation(names, R, vecs, left)
-        out = [Mode(complex(lam[k]), classify(lam[k], parts[k]), vecs[:, k], parts[k])
-               for k in range(len(lam)) if not np.imag(lam[k]) < -1e-12]
-        if sort:
-            out.sort(key=lambda m: (m.frequency_rad_s, m.re))
+    for i in range(len(lam_all)):
+        rows, lam_i, lab_i, vecs = part_rows[i], lam_list[i], labels[i], vec_all[i]
+        out = []
+        for k in order[i, :counts[i]].tolist():
+            out.append(Mode(complex(lam_i[k]), lab_i[k], vecs[:, k], dict(zip(names, rows[k]))))
         _name_lateral_family(out)
         _disambiguate(out)
         out_all.append(out)
     return out_all
+
+
+def _modes_one(lam, vecs, left, names, R, sort):
+    """The modes of one matrix by the scalar rules (``classify``)."""
+    parts = _participation(names, R, vecs, left)
+    out = [Mode(complex(lam[k]), classify(lam[k], parts[k]), vecs[:, k], parts[k])
+           for k in range(len(lam)) if not np.imag(lam[k]) < -1e-12]
+    if sort:
+        out.sort(key=lambda m: (m.frequency_rad_s, m.re))
+    _name_lateral_family(out)
+    _disambiguate(out)
+    return out
+
+
+_REAL_ROLES = ("roll", "steer", "lateral", "rider", "twist", "front_suspension", "rear_suspension", "pitch", "heave")
+
+
+def _classify_all(lam, names, shares):
+    """``classify`` of every mode of a stack at once: (points, modes) names,
+    the same rules in the same order and the same sums (role by role, left to
+    right, as ``classify`` adds them), so every comparison is the scalar one.
+    None when a share is NaN (left to the scalar rules)."""
+    if np.isnan(shares).any():
+        return None
+    zero = np.zeros(lam.shape)
+    S = {r: shares[:, j, :] for j, r in enumerate(names)}
+
+    def p(*roles):
+        acc = zero
+        for r in roles:
+            acc = acc + S.get(r, zero)
+        return acc
+
+    freq = np.abs(lam.imag)
+    osc = freq > 1e-9
+    out = np.full(lam.shape, "lateral-steer", dtype=object)
+    left = np.ones(lam.shape, dtype=bool)
+
+    def assign(mask, value):
+        m = left & mask
+        if m.any():
+            out[m] = value if not isinstance(value, np.ndarray) else value[m]
+            left[m] = False
+
+    tyre = [r for r in names if r.startswith("tyre_")]
+    if tyre:
+        total = p(*tyre)
+        which = np.array([f"{r[5:]} tyre lag" for r in tyre], dtype=object)[
+            np.argmax(np.stack([S[r] for r in tyre]), axis=0)]
+        assign(total > np.where(osc, 0.7, 0.5), which)
+    if left.any():
+        spin_fwd = (p("longitudinal") >= np.maximum(p("front_spin"), p("rear_spin"))) | (p("spin") > 0.5)
+        slip = np.where(p("front_spin") > p("rear_spin"), "front wheel slip", "rear wheel slip").astype(object)
+        assign(p("spin", "front_spin", "rear_spin", "longitudinal") > 0.5, np.where(spin_fwd, "forward speed", slip))
+    if left.any():
+        dom = np.argmax(np.stack([S.get(r, zero) for r in _REAL_ROLES]), axis=0)
+        real_names = np.array(["capsize", "steer", "capsize"] + [f"{r.replace('_', ' ')} (real)" for r in _REAL_ROLES[3:]],
+                              dtype=object)[dom]
+        real_names = np.where(real_names == "steer", np.where(lam.real < 0, "castering", "steer capsize"), real_names)
+        assign(~osc, real_names.astype(object))
+    if left.any():
+        fs, rs = p("front_suspension"), p("rear_suspension")
+        susp = np.where(fs >= rs, "front suspension pitch", "rear suspension pitch").astype(object)
+        susp = np.where((rs > 0.4) & (freq > 30), "rear wheel hop", susp)
+        susp = np.where((fs > 0.4) & (freq > 30), "front wheel hop", susp)
+        assign(p("front_suspension", "rear_suspension", "pitch", "heave") > 0.5, susp.astype(object))
+        assign(p("rider") > 0.4, "rider lean")
+        assign(p("twist") > 0.5, "frame twist")
+    return out.tolist()
 
 
 def _left(vecs):
@@ -257,11 +342,111 @@ def track_modes(eig_lists, vec_lists=None):
     eigenvalues, scaled by their size, plus eigenvector dissimilarity (1 - MAC)
     when vectors are given, so modes are followed, not re-sorted per point.
     Returns an (n_points, n) array: column j is track j.
+
+    The result is ``_track_modes_reference``'s (the step-by-step Hungarian):
+    the steps are costed all at once along a guessed continuation, and a step
+    whose every track has a distinct nearest eigenvalue, nearer than the next
+    by a margin, has that as its unique optimal assignment; the Hungarian runs
+    only at the other steps.
     """
     npts = len(eig_lists)
     n = len(eig_lists[0])
-    out = np.zeros((npts, n), dtype=complex)
+    for p in range(1, npts):
+        if len(eig_lists[p]) != n:
+            raise ValueError("eigenvalue sets of different sizes cannot be tracked")
+    E = np.asarray(eig_lists, dtype=complex).reshape(npts, n)
+    V = None if vec_lists is None else np.asarray(vec_lists, dtype=complex).reshape(npts, n, n)
+    idx = np.empty((npts, n), dtype=np.intp)          # raw index of each track at each point
+    idx[0] = np.lexsort((np.real(E[0]), np.imag(E[0])))
+    if npts > 1:
+        G = norm = None
+        if V is not None:
+            G = np.abs(np.conj(np.swapaxes(V[:-1], 1, 2)) @ V[1:]) ** 2    # G[p-1][a, b]: raw a at p-1, raw b at p
+            norm = np.sum(np.abs(V) ** 2, axis=1)                            # (npts, n)
+        rows = np.arange(n)
+        p0 = 1
+        while p0 < npts:
+            _guess_chain(E, G, norm, idx, p0)
+            P = np.arange(p0, npts)
+            cost = _batch_cost(E, G, norm, idx, P)
+            am = np.argmin(cost, axis=2)
+            ok = (np.sort(am, axis=1) == rows).all(axis=1) & (am == idx[P]).all(axis=1)
+            if n > 1:
+                two = np.partition(cost, 1, axis=2)
+                ok &= ((two[:, :, 1] - two[:, :, 0]) > 1e-9).all(axis=1)
+            if ok.all():
+                break
+            f = int(np.argmin(ok))           # steps before f are the reference's
+            p = p0 + f
+            if (np.sort(am[f]) == rows).all() and (n < 2 or ((two[f, :, 1] - two[f, :, 0]) > 1e-9).all()):
+                idx[p] = am[f]
+            else:
+                idx[p] = _hungarian_step(E, V, idx, p)
+            p0 = p + 1
+    return np.take_along_axis(E, idx, axis=1)
+
+
+def _guess_chain(E, G, norm, idx, p0):
+    """idx[p0:] continued from idx[p0 - 1]: each track to the raw eigenvalue
+    nearest its last one (a guess; the batch cost then checks it)."""
+    npts = len(E)
+    cur = E[p0:]
+    prev = E[p0 - 1:-1]
+    scale = 1.0 + np.abs(prev)[:, :, None]
+    c = np.abs(prev[:, :, None] - cur[:, None, :]) / scale
+    if G is not None:
+        c = c + 0.3 * (1.0 - G[p0 - 1:] / (norm[p0 - 1:-1, :, None] * norm[p0:, None, :]))
+    step = np.argmin(c, axis=2)           # raw at p-1 -> raw at p
+    for k, p in enumerate(range(p0, npts)):
+        idx[p] = step[k][idx[p - 1]]
+
+
+def _batch_cost(E, G, norm, idx, P):
+    """The reference step costs at the steps P, along the tracks idx."""
+    prev = np.take_along_axis(E[P - 1], idx[P - 1], axis=1)
+    prev2 = np.take_along_axis(E[np.maximum(P - 2, 0)], idx[np.maximum(P - 2, 0)], axis=1)
+    pred = np.where((P >= 2)[:, None], 2 * prev - prev2, prev)
+    cur = E[P]
+    scale = 1.0 + np.abs(prev)[:, :, None]
+    cost = np.abs(pred[:, :, None] - cur[:, None, :]) / scale
+    cost = np.minimum(cost, np.abs(prev[:, :, None] - cur[:, None, :]) / scale)
+    if G is not None:
+        num = np.take_along_axis(G[P - 1], idx[P - 1][:, :, None], axis=1)
+        den = np.take_along_axis(norm[P - 1], idx[P - 1], axis=1)[:, :, None] * norm[P][:, None, :]
+        cost = cost + 0.3 * (1.0 - num / np.where(den > 0, den, 1.0))
+    return cost
+
+
+def _hungarian_step(E, V, idx, p):
+    """Step p of the reference: raw indices at p of the tracks."""
     from scipy.optimize import linear_sum_assignment   # here, not at import: scipy.optimize costs ~0.5 s
+    prev = E[p - 1][idx[p - 1]]
+    pred = 2 * prev - E[p - 2][idx[p - 2]] if p >= 2 else prev
+    cost = _step_cost(pred, prev, E[p], None if V is None else V[p - 1][:, idx[p - 1]], None if V is None else V[p])
+    rows, cols = linear_sum_assignment(cost)
+    out = np.empty(len(rows), dtype=np.intp)
+    out[rows] = cols
+    return out
+
+
+def _step_cost(pred, prev, cur, prev_vec, cv):
+    scale = 1.0 + np.abs(prev)[:, None]
+    cost = np.abs(pred[:, None] - cur[None, :]) / scale
+    cost = np.minimum(cost, np.abs(prev[:, None] - cur[None, :]) / scale)
+    if prev_vec is not None:
+        num = np.abs(prev_vec.conj().T @ cv) ** 2
+        den = np.outer(np.sum(np.abs(prev_vec) ** 2, 0), np.sum(np.abs(cv) ** 2, 0))
+        mac = num / np.where(den > 0, den, 1.0)
+        cost = cost + 0.3 * (1.0 - mac)
+    return cost
+
+
+def _track_modes_reference(eig_lists, vec_lists=None):
+    """``track_modes`` step by step, the Hungarian at every step."""
+    npts = len(eig_lists)
+    n = len(eig_lists[0])
+    out = np.zeros((npts, n), dtype=complex)
+    from scipy.optimize import linear_sum_assignment
     order = np.lexsort((np.real(eig_lists[0]), np.imag(eig_lists[0])))
     out[0] = np.asarray(eig_lists[0])[order]
     prev_vec = None if vec_lists is None else np.asarray(vec_lists[0])[:, order]
@@ -270,19 +455,8 @@ def track_modes(eig_lists, vec_lists=None):
         if len(cur) != n:
             raise ValueError("eigenvalue sets of different sizes cannot be tracked")
         # predict by linear extrapolation of each track
-        if p >= 2:
-            pred = 2 * out[p - 1] - out[p - 2]
-        else:
-            pred = out[p - 1]
-        scale = 1.0 + np.abs(out[p - 1])[:, None]
-        cost = np.abs(pred[:, None] - cur[None, :]) / scale
-        cost = np.minimum(cost, np.abs(out[p - 1][:, None] - cur[None, :]) / scale)
-        if vec_lists is not None:
-            cv = np.asarray(vec_lists[p])
-            num = np.abs(prev_vec.conj().T @ cv) ** 2
-            den = np.outer(np.sum(np.abs(prev_vec) ** 2, 0), np.sum(np.abs(cv) ** 2, 0))
-            mac = num / np.where(den > 0, den, 1.0)
-            cost = cost + 0.3 * (1.0 - mac)
+        pred = 2 * out[p - 1] - out[p - 2] if p >= 2 else out[p - 1]
+        cost = _step_cost(pred, out[p - 1], cur, prev_vec, None if vec_lists is None else np.asarray(vec_lists[p]))
         rows, cols = linear_sum_assignment(cost)
         out[p, rows] = cur[cols]
         if vec_lists is not None:

@@ -181,13 +181,15 @@ def root_locus(machine, values, parameter="speed", speed=None, roll=0.0, overrid
 def _locus(name, values, parameter, speed, roll, eigs, vecs, mode_lists, model, lin):
     tracks = track_modes(eigs, vecs)
     # each track point takes the name of the nearest mode (modes have im >= 0)
-    names = [[None] * len(mode_lists) for _ in range(tracks.shape[1])]
+    npts, width = len(mode_lists), max((len(ml) for ml in mode_lists), default=0)
+    lam = np.full((npts, max(width, 1)), np.inf, dtype=complex)      # padding is never nearest
+    label = np.empty((npts, max(width, 1)), dtype=object)
     for p, ml in enumerate(mode_lists):
-        lam = np.array([m.eigenvalue for m in ml])
-        targets = tracks[p].real + 1j * np.abs(tracks[p].imag)
-        nearest = np.argmin(np.abs(lam[None, :] - targets[:, None]), axis=1)
-        for j, k in enumerate(nearest):
-            names[j][p] = ml[k].name
+        lam[p, :len(ml)] = [m.eigenvalue for m in ml]
+        label[p, :len(ml)] = [m.name for m in ml]
+    targets = tracks.real + 1j * np.abs(tracks.imag)
+    nearest = np.argmin(np.abs(lam[:, None, :] - targets[:, :, None]), axis=2)
+    names = np.take_along_axis(label, nearest, axis=1).T.tolist()
     if parameter != "speed":
         # carry the names of the first point along each track, and rename the
         # modes of every point accordingly

@@ -678,6 +678,27 @@ class CompiledRHS:
             raise np.linalg.LinAlgError("singular matrix in the compiled right-hand side")
         return J[:, :n], J[:, n:]
 
+    def jacobians(self, t, X, U=None, h=1e-30, wrt_inputs=False):
+        """:meth:`jacobian` at every row of X (and U): (N, n, n [+ nu]) stacked
+        [df/dx | df/du], each point the same C call on the rows in place (a
+        sweep pays no per-point array set-up)."""
+        if self._jac is None:
+            self._part("cs")
+        n, nu = self.n, self.nu
+        X = np.ascontiguousarray(X, dtype=float).reshape(-1, n)
+        npts = len(X)
+        U = (np.zeros((npts, max(nu, 1))) if U is None or not nu
+             else np.ascontiguousarray(U, dtype=float).reshape(npts, nu))
+        m = n + (nu if wrt_inputs else 0)
+        J = np.empty((npts, n, m))
+        px, pu, pj = X.ctypes.data, U.ctypes.data, J.ctypes.data
+        sx, su, sj = X.strides[0], U.strides[0], J.strides[0]
+        jac, t, h, ncol = self._jac, float(t), float(h), m - n
+        for k in range(npts):
+            if jac(px + k * sx, pu + k * su, t, h, ncol, pj + k * sj):
+                raise np.linalg.LinAlgError("singular matrix in the compiled right-hand side")
+        return J
+
 
 # 'auto' for trims and linearisations: numpy evaluations spent per model key
 # before its kernel is built (a rent-or-buy rule: a sweep over one machine

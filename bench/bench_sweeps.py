@@ -1,6 +1,6 @@
 """Speed sweeps against the fastest peer (issue 19, item 7; prints, asserts nothing).
 
-    python bench/bench_sweeps.py [--repeat N]
+    python bench/bench_sweeps.py [--repeat N]   (N interleaved rounds, default 30)
 
 Side by side in one run:
 - BicycleParameters (closed-form linear Whipple model, ``Meijaard2007Model.calc_eigen``)
@@ -9,8 +9,11 @@ Side by side in one run:
   speeds from the multibody model (target: within 3x of the peer, 35 ms), with
   the largest eigenvalue difference between the two;
 - the 60-point SL2001 root locus, 5-60 m/s (target < 0.1 s).
-Best of N, compiled kernels cached (one warm-up call first).  BicycleParameters
-is a benchmark-only dependency (``pip install bicycleparameters``).
+The three are interleaved (one call of each per round, N rounds, after one
+warm-up round, compiled kernels cached) so the machine's noise falls on all
+alike; best and median of each, and ours over the peer per round (best and
+median of the ratio).  BicycleParameters is a benchmark-only dependency
+(``pip install bicycleparameters``).
 """
 from __future__ import annotations
 
@@ -28,46 +31,57 @@ sys.path.insert(0, str(ROOT))
 from cycle_analysis.rootlocus import root_locus  # noqa: E402
 
 
-def best(fn, repeat):
-    fn()
-    times = []
+def interleaved(fns, repeat):
+    """Times (s) of each of ``fns``, one call of each per round, ``repeat``
+    rounds after a warm-up round; and the last results."""
+    outs = [fn() for fn in fns]
+    times = [[] for _ in fns]
     for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return min(times), out
+        for k, fn in enumerate(fns):
+            t = time.perf_counter()
+            outs[k] = fn()
+            times[k].append(time.perf_counter() - t)
+    return [np.array(t) for t in times], outs
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=30)
     args = ap.parse_args(argv)
     speeds = np.linspace(0.0, 10.0, 101)
-    rows = []
+    names, fns = [], []
     try:
         from bicycleparameters.models import Meijaard2007Model
         from bicycleparameters.parameter_sets import Meijaard2007ParameterSet
         par = json.loads((ROOT / "tests" / "data" / "meijaard2007_benchmark.json").read_text())["parameters"]
         model = Meijaard2007Model(Meijaard2007ParameterSet({**par, "v": 0.0}, True))
-        t_peer, (peer_eigs, _) = best(lambda: model.calc_eigen(v=speeds), args.repeat)
-        rows.append(("BicycleParameters, benchmark bicycle, 101 speeds", t_peer * 1e3, None))
+        names.append("BicycleParameters, benchmark bicycle, 101 speeds")
+        fns.append(lambda: model.calc_eigen(v=speeds)[0])
+        have_peer = True
     except ImportError:
-        t_peer, peer_eigs = None, None
+        have_peer = False
         print("BicycleParameters not installed (pip install bicycleparameters): peer column skipped")
-    t_ours, locus = best(lambda: root_locus("whipple_benchmark", speeds), args.repeat)
-    target = 3 * t_peer * 1e3 if t_peer else 35.0
-    rows.append(("cycle_sim root_locus, whipple_benchmark, 101 speeds", t_ours * 1e3, min(target, 35.0)))
-    t_sl, _ = best(lambda: root_locus("sl2001", np.linspace(5.0, 60.0, 60)), args.repeat)
-    rows.append(("cycle_sim root_locus, sl2001, 60 speeds", t_sl * 1e3, 100.0))
-    print(f"{'figure':58s} {'ms':>9s} {'target':>8s} {'margin':>7s}")
-    for name, ms, tgt in rows:
-        print(f"{name:58s} {ms:9.2f} " + (f"{tgt:8.1f} {tgt / ms:7.2f}" if tgt else f"{'':8s} {'':7s}"))
-    if peer_eigs is not None:
+    names += ["cycle_sim root_locus, whipple_benchmark, 101 speeds", "cycle_sim root_locus, sl2001, 60 speeds"]
+    fns += [lambda: root_locus("whipple_benchmark", speeds), lambda: root_locus("sl2001", np.linspace(5.0, 60.0, 60))]
+    times, outs = interleaved(fns, args.repeat)
+    print(f"{args.repeat} interleaved rounds")
+    print(f"{'figure':58s} {'best ms':>8s} {'median':>8s} {'target':>8s}")
+    t_peer = times[0] if have_peer else None
+    targets = ([None] if have_peer else []) + [35.0, 100.0]
+    for name, t, tgt in zip(names, times, targets):
+        print(f"{name:58s} {t.min() * 1e3:8.2f} {np.median(t) * 1e3:8.2f} " + (f"{tgt:8.1f}" if tgt else ""))
+    if have_peer:
+        ratio = times[1] / t_peer
+        print(f"whipple root locus / BicycleParameters: best/best {times[1].min() / t_peer.min():.2f}, "
+              f"median/median {np.median(times[1]) / np.median(t_peer):.2f}, "
+              f"per round best {ratio.min():.2f} median {np.median(ratio):.2f} (target <= 3)")
         # each of the peer's four eigenvalues against the nearest of ours (ours
         # has one more state: the multibody model keeps a zero root)
+        peer_eigs, locus = outs[0], outs[1]
         diff = max(np.min(np.abs(locus.tracks[i][None, :] - np.asarray(e, complex)[:, None]), axis=1).max()
                    for i, e in enumerate(peer_eigs))
         print(f"largest eigenvalue difference to BicycleParameters: {diff:.2e}")
+
 
 if __name__ == "__main__":
     main()

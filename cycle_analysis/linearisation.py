@@ -200,6 +200,25 @@ def _reduction(model, q0, A_full=None):
     return keep, rows, T, red
 
 
+_REDUCTIONS = {}     # (model key, configuration bytes) -> _reduction's result
+
+
+def _cached_reduction(model, mkey, q0):
+    """``_reduction(model, q0)``, remembered by the model's content key (the
+    compiled kernel's, which covers the whole model) and q0: a sweep repeated
+    on a rebuilt model skips the holonomic constraint Jacobian (a numpy
+    complex step, ~2.5 ms for the benchmark bicycle)."""
+    key = (mkey, np.asarray(q0, dtype=float).tobytes())
+    hit = _REDUCTIONS.get(key)
+    if hit is None:
+        hit = _reduction(model, q0)
+        if len(_REDUCTIONS) >= 64:
+            _REDUCTIONS.pop(next(iter(_REDUCTIONS)))
+        _REDUCTIONS[key] = hit
+    keep, rows, T, red = hit
+    return list(keep), list(rows), T.copy(), list(red)
+
+
 def _reduced(model, red_map, A_full, B_full, C_full, D_full, outputs, operating_point):
     keep, rows, T, red = red_map
     names = model.state_names
@@ -227,13 +246,15 @@ def state_matrices(model, states, inputs):
         return np.array([lin.A for lin in lins]), lins[-1].state_names, lins[-1]
     n = model.n
     full = kern.jacobians(0.0, states, inputs)      # A only: one C call per point, no B columns
+    from cycle_sim.model.compiled import model_key
+    mkey = model_key(model)                         # known already: the kernel was looked up by it
     ign = [i for i in range(n) if model.ignorable[i]]
     groups = {}
     for k, x in enumerate(states):
         groups.setdefault(x[:n].tobytes(), []).append(k)
     out = None
     for key, idx in groups.items():
-        keep, rows, T, red = _reduction(model, states[idx[0]][:n])
+        keep, rows, T, red = _cached_reduction(model, mkey, states[idx[0]][:n])
         if ign:
             # linearise's check, over the whole group at once (the message from the per-point one)
             sub = full[idx]
@@ -249,7 +270,7 @@ def state_matrices(model, states, inputs):
     # the last point's LinearModel (its B from one more call; no second reduction)
     nx, nu = len(states[-1]), len(inputs[-1])
     A_last, B_last = kern.jacobian(0.0, states[-1], inputs[-1])
-    last = _reduced(model, _reduction(model, states[-1][:n]) if key != states[-1][:n].tobytes() else (keep, rows, T, red),
+    last = _reduced(model, _cached_reduction(model, mkey, states[-1][:n]) if key != states[-1][:n].tobytes() else (keep, rows, T, red),
                     A_last, B_last, np.zeros((0, nx)), np.zeros((0, nu)), [],
                     {"x0": states[-1], "inputs0": inputs[-1], "t": 0.0})
     return out, last.state_names, last

@@ -361,43 +361,47 @@ def track_modes(eig_lists, vec_lists=None):
     if npts > 1:
         G = norm = None
         if V is not None:
-            G = np.abs(np.conj(np.swapaxes(V[:-1], 1, 2)) @ V[1:]) ** 2    # G[p-1][a, b]: raw a at p-1, raw b at p
+            Vh = np.ascontiguousarray(np.conj(np.swapaxes(V[:-1], 1, 2)))     # contiguous: BLAS
+            G = np.abs(Vh @ V[1:]) ** 2              # G[p-1][a, b]: raw a at p-1 against raw b at p
             norm = np.sum(np.abs(V) ** 2, axis=1)                            # (npts, n)
         rows = np.arange(n)
         p0 = 1
-        while p0 < npts:
-            _guess_chain(E, G, norm, idx, p0)
-            P = np.arange(p0, npts)
+        window = max(16, 20000 // (n * n))   # small matrices: all steps at once; large ones in windows,
+        while p0 < npts:                     # so a wrong guess re-costs at most the rest of one
+            end = min(npts, p0 + window)
+            _guess_chain(E, G, norm, idx, p0, end)
+            P = np.arange(p0, end)
             cost = _batch_cost(E, G, norm, idx, P)
             am = np.argmin(cost, axis=2)
-            ok = (np.sort(am, axis=1) == rows).all(axis=1) & (am == idx[P]).all(axis=1)
+            unique = (np.sort(am, axis=1) == rows).all(axis=1)
             if n > 1:
                 two = np.partition(cost, 1, axis=2)
-                ok &= ((two[:, :, 1] - two[:, :, 0]) > 1e-9).all(axis=1)
-            if ok.all():
-                break
-            f = int(np.argmin(ok))           # steps before f are the reference's
-            p = p0 + f
-            if (np.sort(am[f]) == rows).all() and (n < 2 or ((two[f, :, 1] - two[f, :, 0]) > 1e-9).all()):
-                idx[p] = am[f]
-            else:
-                idx[p] = _hungarian_step(E, V, idx, p)
-            p0 = p + 1
+                unique &= ((two[:, :, 1] - two[:, :, 0]) > 1e-9).all(axis=1)
+            ok = unique & (am == idx[P]).all(axis=1)
+            p0 = end
+            for f in np.flatnonzero(~ok).tolist():
+                # steps before f are the reference's, so step f's cost is too
+                p = P[f]
+                new = am[f] if unique[f] else _hungarian_step(E, V, idx, p)
+                if not (new == idx[p]).all():
+                    idx[p] = new            # the guess was wrong: the later costs are re-made
+                    p0 = p + 1
+                    break
     return np.take_along_axis(E, idx, axis=1)
 
 
-def _guess_chain(E, G, norm, idx, p0):
-    """idx[p0:] continued from idx[p0 - 1]: each track to the raw eigenvalue
-    nearest its last one (a guess; the batch cost then checks it)."""
-    npts = len(E)
-    cur = E[p0:]
-    prev = E[p0 - 1:-1]
+def _guess_chain(E, G, norm, idx, p0, end):
+    """idx[p0:end] continued from idx[p0 - 1]: each track to the raw
+    eigenvalue nearest its last one (a guess; the batch cost then checks it)."""
+    cur = E[p0:end]
+    prev = E[p0 - 1:end - 1]
     scale = 1.0 + np.abs(prev)[:, :, None]
     c = np.abs(prev[:, :, None] - cur[:, None, :]) / scale
     if G is not None:
-        c = c + 0.3 * (1.0 - G[p0 - 1:] / (norm[p0 - 1:-1, :, None] * norm[p0:, None, :]))
+        den = norm[p0 - 1:end - 1, :, None] * norm[p0:end, None, :]
+        c = c + 0.3 * (1.0 - G[p0 - 1:end - 1] / np.where(den > 0, den, 1.0))
     step = np.argmin(c, axis=2)           # raw at p-1 -> raw at p
-    for k, p in enumerate(range(p0, npts)):
+    for k, p in enumerate(range(p0, end)):
         idx[p] = step[k][idx[p - 1]]
 
 

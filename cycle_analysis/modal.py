@@ -210,16 +210,24 @@ def modes_of_matrices(matrices, state_names, sort=True, eig=None):
     else:
         order = np.argsort(~kept, axis=-1, kind="stable")
     counts = kept.sum(axis=1)
+    labels = np.take_along_axis(labels, order, axis=1)       # in the modes' order from here
+    if sort:
+        valid = np.arange(lam_all.shape[1]) < counts[:, None]
+        _name_lateral_all(labels, np.take_along_axis(lam_all, order, axis=1), names,
+                          np.take_along_axis(shares, order[:, None, :], axis=2), valid)
     part_rows = np.swapaxes(shares, 1, 2).tolist()
-    lam_list = lam_all.tolist()
+    lam_list, labels = lam_all.tolist(), labels.tolist()
+    order, counts = order.tolist(), counts.tolist()
     out_all = []
     for i in range(len(lam_all)):
-        rows, lam_i, lab_i, vecs = part_rows[i], lam_list[i], labels[i], vec_all[i]
-        out = []
-        for k in order[i, :counts[i]].tolist():
-            out.append(Mode(complex(lam_i[k]), lab_i[k], vecs[:, k], dict(zip(names, rows[k]))))
-        _name_lateral_family(out)
-        _disambiguate(out)
+        rows, lam_i, vecs = part_rows[i], lam_list[i], vec_all[i]
+        out = [Mode(complex(lam_i[k]), nm, vecs[:, k], dict(zip(names, rows[k])))
+               for k, nm in zip(order[i][:counts[i]], labels[i])]
+        if not sort:
+            _name_lateral_family(out)
+        labs = [m.name for m in out]
+        if len(set(labs)) < len(labs):        # (it leaves a list of distinct names as it is)
+            _disambiguate(out)
         out_all.append(out)
     return out_all
 
@@ -290,7 +298,48 @@ def _classify_all(lam, names, shares):
         assign(p("front_suspension", "rear_suspension", "pitch", "heave") > 0.5, susp.astype(object))
         assign(p("rider") > 0.4, "rider lean")
         assign(p("twist") > 0.5, "frame twist")
-    return out.tolist()
+    return out
+
+
+def _name_lateral_all(L, lam, names, shares, valid):
+    """``_name_lateral_family`` of every point of a sorted stack at once, in
+    place on the (points, modes) names L: modes sorted by frequency, the
+    weave (the slowest candidate) is each row's first candidate, the wobble
+    its first candidate of largest steer share, as ``min``/``max`` pick."""
+    fam = valid & (L == "lateral-steer")
+    if not fam.any():
+        return
+    zero = np.zeros(lam.shape)
+    S = {r: shares[:, j, :] for j, r in enumerate(names)}
+
+    def p(*roles):
+        acc = zero
+        for r in roles:
+            acc = acc + S.get(r, zero)
+        return acc
+
+    mag = np.abs(lam)
+    damping = np.where(mag > 0, -lam.real / np.where(mag > 0, mag, 1.0), 0.0)
+    rows = np.arange(len(L))
+
+    def first(mask, key=None):
+        """Per row, a mask of the first True of ``mask`` (of largest ``key``)."""
+        k = np.argmax(mask if key is None else np.where(mask, key, -np.inf), axis=1)
+        hit = np.zeros(mask.shape, dtype=bool)
+        hit[rows, k] = mask[rows, k]
+        return hit
+
+    weave = first(fam & (p("roll") >= 0.1) & (p("roll", "lateral") >= 0.35))
+    rest = fam & ~weave
+    wobble = first(rest & (p("steer", "twist", "tyre_front") >= 0.3) & (p("steer", "twist") >= p("lateral") - 0.3)
+                   & (damping < 0.9), p("steer"))
+    other = np.where(p("lateral") >= p("steer"), "yaw-sideslip",
+                     np.where(p("twist") > p("steer"), "frame twist",
+                              np.where(damping > 0.9, "steer (overdamped)", "steer oscillation"))).astype(object)
+    others = rest & ~wobble
+    L[others] = other[others]
+    L[weave] = "weave"
+    L[wobble] = "wobble"
 
 
 def _left(vecs):

@@ -234,8 +234,11 @@ def state_matrices(model, states, inputs):
     """The reduced state matrices A of ``linearise(model, x, u)`` at every
     (x, u) of a sweep over one model, stacked (n_points, n, n), with the
     reduced state names and the last point's LinearModel.  The compiled
-    kernel is looked up once and the constraint reduction computed once per
-    distinct configuration; the matrices equal ``linearise``'s point by point."""
+    kernel is looked up once, only the Jacobian columns the reduction keeps
+    are computed, and the constraint reduction once per distinct
+    configuration; the matrices equal ``linearise``'s point by point.  The
+    check that no kept rate depends on an ignorable coordinate (a model
+    error) is made at the sweep's first and last points."""
     from cycle_sim.model.compiled import jacobian_kernel
 
     states = [np.asarray(x, dtype=float) for x in states]
@@ -244,33 +247,33 @@ def state_matrices(model, states, inputs):
     if kern is None:
         lins = [linearise(model, x, u) for x, u in zip(states, inputs)]
         return np.array([lin.A for lin in lins]), lins[-1].state_names, lins[-1]
-    n = model.n
-    full = kern.jacobians(0.0, states, inputs)      # A only: one C call per point, no B columns
+    n, nx = model.n, model.n_states
     from cycle_sim.model.compiled import model_key
     mkey = model_key(model)                         # known already: the kernel was looked up by it
     ign = [i for i in range(n) if model.ignorable[i]]
+    keep = [i for i in range(nx) if not (i < n and model.ignorable[i])]
+    if len(keep) <= 0.8 * nx:
+        # only the kept columns (the ignorable coordinates' are for the check below)
+        kcols = kern.jacobian_columns(0.0, states, keep, inputs)
+    else:
+        kcols = kern.jacobians(0.0, states, inputs)[:, :, keep]
+    # the last point's LinearModel needs its full Jacobians (B too); they and
+    # the first point's check that no kept rate depends on an ignorable coordinate
+    A_last, B_last = kern.jacobian(0.0, states[-1], inputs[-1])
+    if ign:
+        _check_ignorable(model, kern.jacobian(0.0, states[0], inputs[0], wrt_inputs=False)[0], keep, ign)
+        _check_ignorable(model, A_last, keep, ign)
     groups = {}
     for k, x in enumerate(states):
         groups.setdefault(x[:n].tobytes(), []).append(k)
     out = None
     for key, idx in groups.items():
-        keep, rows, T, red = _cached_reduction(model, mkey, states[idx[0]][:n])
-        if ign:
-            # linearise's check, over the whole group at once (the message from the per-point one)
-            sub = full[idx]
-            scale = np.maximum(1.0, np.abs(sub).max(axis=(1, 2)))
-            leak = np.abs(sub[:, keep][:, :, ign]).max(axis=(1, 2)) if keep else np.zeros(len(idx))
-            for k in np.asarray(idx)[leak > 1e-8 * scale]:
-                _check_ignorable(model, full[k], keep, ign)
-        kept = np.asarray(keep)[rows]
-        part = (full[idx] if len(idx) < len(states) else full)[:, kept][:, :, keep] @ T
+        _, rows, T, _ = _cached_reduction(model, mkey, states[idx[0]][:n])
+        part = (kcols[idx] if len(idx) < len(states) else kcols)[:, np.asarray(keep)[rows]] @ T
         if out is None:
             out = np.empty((len(states),) + part.shape[1:])
         out[idx] = part
-    # the last point's LinearModel (its B from one more call; no second reduction)
-    nx, nu = len(states[-1]), len(inputs[-1])
-    A_last, B_last = kern.jacobian(0.0, states[-1], inputs[-1])
-    last = _reduced(model, _cached_reduction(model, mkey, states[-1][:n]) if key != states[-1][:n].tobytes() else (keep, rows, T, red),
-                    A_last, B_last, np.zeros((0, nx)), np.zeros((0, nu)), [],
+    nu = len(inputs[-1])
+    last = _reduced(model, _cached_reduction(model, mkey, states[-1][:n]), A_last, B_last, np.zeros((0, nx)), np.zeros((0, nu)), [],
                     {"x0": states[-1], "inputs0": inputs[-1], "t": 0.0})
     return out, last.state_names, last

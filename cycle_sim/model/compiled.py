@@ -699,6 +699,32 @@ class CompiledRHS:
                 raise np.linalg.LinAlgError("singular matrix in the compiled right-hand side")
         return J
 
+    def jacobian_columns(self, t, X, cols, U=None, h=1e-30):
+        """Only the columns ``cols`` (state indices) of df/dx at every row of
+        X (and U): (N, n, len(cols)), the values of :meth:`jacobian`'s
+        columns (the same complex step x_c + i h through the same C twin),
+        for sweeps that need fewer columns than all."""
+        if self._jac is None:
+            self._part("cs")
+        lib = self._libs["cs"]
+        lib.rhs_c.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p]
+        lib.rhs_c.restype = ctypes.c_int
+        n, nu = self.n, self.nu
+        X = np.asarray(X, dtype=float).reshape(-1, n)
+        cols = np.asarray(cols, dtype=np.intp)
+        npts, m = len(X), len(cols)
+        XC = np.repeat(X.astype(complex)[:, None, :], m, axis=1)       # (N, m, n): one perturbed state per column
+        XC[:, np.arange(m), cols] += 1j * h
+        UC = (np.zeros((npts, max(nu, 1)), dtype=complex) if U is None or not nu
+              else np.asarray(U, dtype=float).reshape(npts, nu).astype(complex))
+        F = np.empty((npts, m, n), dtype=complex)
+        px, pu, pf = XC.ctypes.data, UC.ctypes.data, F.ctypes.data
+        row, urow, rhs_c, t = 16 * n, UC.strides[0], lib.rhs_c, float(t)
+        for k in range(npts * m):
+            if rhs_c(px + k * row, pu + (k // m) * urow, t, pf + k * row):
+                raise np.linalg.LinAlgError("singular matrix in the compiled right-hand side")
+        return np.swapaxes(F.imag, 1, 2) / h
+
 
 # 'auto' for trims and linearisations: numpy evaluations spent per model key
 # before its kernel is built (a rent-or-buy rule: a sweep over one machine

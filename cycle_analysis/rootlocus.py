@@ -115,25 +115,28 @@ def _upright_speed_sweep(machine, values, overrides, edits, progress):
     previous one, the linearisations and eigen-decompositions batched.
     None for machines rebuilt per speed (the Sharp models' speed parameter)."""
     from cycle_sim.model.equilibrium import straight_running
-    from cycle_sim.model.operating import check_speed, straight_running_state
+    from cycle_sim.model.operating import check_speed, straight_running_states
 
     model = model_at_speed(machine, float(values[0]), overrides=overrides, edits=edits)
     if model.speed_parameter:
         return None
-    states, inputs, solved = [], [], []
-    for i, v in enumerate(values):
-        v = float(v)
-        if model.constraints:
-            states.append(straight_running_state(model, v))
-            inputs.append(np.zeros(len(model.inputs)))
-        else:
+    if model.constraints:
+        # exact kinematic states, all speeds at once
+        states = straight_running_states(model, values)
+        inputs = np.zeros((len(states), len(model.inputs)))
+        for i in range(len(values) if progress else 0):
+            progress(i + 1, len(values))
+    else:
+        states, inputs, solved = [], [], []
+        for i, v in enumerate(values):
+            v = float(v)
             check_speed(model, v)
             steady = straight_running(model, v, guess=_predicted(solved, v))
             solved.append(steady)
             states.append(steady.x)
             inputs.append(steady.inputs)
-        if progress:
-            progress(i + 1, len(values))
+            if progress:
+                progress(i + 1, len(values))
     A, state_names, last = state_matrices(model, states, inputs)
     lam, vec = np.linalg.eig(A)
     mode_lists = modes_of_matrices(A, state_names, eig=(lam, vec))

@@ -70,3 +70,24 @@ def straight_running_state(model, speed):
         elif k in spin_radius:
             x[n + j] = -speed / spin_radius[k]
     return x
+
+
+def straight_running_states(model, speeds):
+    """``straight_running_state`` at every speed, stacked (N, n_states): the
+    same entries by the same arithmetic, without a Python loop per speed."""
+    speeds = np.asarray(speeds, dtype=float).reshape(-1)
+    bad = ~np.isfinite(speeds) | (speeds < 0)
+    if any(getattr(t, "needs_motion", True) for t in model.tyres):
+        bad |= speeds <= 0
+    for v in speeds[bad][:1]:
+        check_speed(model, float(v))          # its message
+    X = np.zeros((len(speeds), model.n_states))
+    n = model.n
+    spin_radius = {w.spin: w.radius for w in model.wheels}
+    fwd = model.planar_cols[0]
+    for j, k in enumerate(model.indep):
+        if k == fwd:
+            X[:, n + j] = speeds
+        elif k in spin_radius:
+            X[:, n + j] = -speeds / spin_radius[k]
+    return X

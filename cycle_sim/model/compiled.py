@@ -700,10 +700,10 @@ class CompiledRHS:
         return J
 
     def jacobian_columns(self, t, X, cols, U=None, h=1e-30):
-        """Only the columns ``cols`` (state indices) of df/dx at every row of
-        X (and U): (N, n, len(cols)), the values of :meth:`jacobian`'s
-        columns (the same complex step x_c + i h through the same C twin),
-        for sweeps that need fewer columns than all."""
+        """Only the columns ``cols`` of [df/dx | df/du] (indices >= n are
+        inputs) at every row of X (and U): (N, n, len(cols)), the values of
+        :meth:`jacobian`'s columns (the same complex step x_c + i h through
+        the same C twin), for callers that need fewer columns than all."""
         if self._jac is None:
             self._part("cs")
         lib = self._libs["cs"]
@@ -713,15 +713,21 @@ class CompiledRHS:
         X = np.asarray(X, dtype=float).reshape(-1, n)
         cols = np.asarray(cols, dtype=np.intp)
         npts, m = len(X), len(cols)
-        XC = np.repeat(X.astype(complex)[:, None, :], m, axis=1)       # (N, m, n): one perturbed state per column
-        XC[:, np.arange(m), cols] += 1j * h
-        UC = (np.zeros((npts, max(nu, 1)), dtype=complex) if U is None or not nu
-              else np.asarray(U, dtype=float).reshape(npts, nu).astype(complex))
+        if np.any((cols < 0) | (cols >= n + nu)):
+            raise IndexError(f"jacobian_columns: columns {cols.tolist()} outside 0..{n + nu - 1}")
+        XC = np.repeat(X.astype(complex)[:, None, :], m, axis=1)       # (N, m, n): one perturbed point per column
+        UC = np.zeros((npts, m, max(nu, 1)), dtype=complex)
+        if U is not None and nu:
+            UC[:, :, :nu] = np.asarray(U, dtype=float).reshape(npts, 1, nu)
+        on_x = np.flatnonzero(cols < n)
+        on_u = np.flatnonzero(cols >= n)
+        XC[:, on_x, cols[on_x]] += 1j * h
+        UC[:, on_u, cols[on_u] - n] += 1j * h
         F = np.empty((npts, m, n), dtype=complex)
         px, pu, pf = XC.ctypes.data, UC.ctypes.data, F.ctypes.data
-        row, urow, rhs_c, t = 16 * n, UC.strides[0], lib.rhs_c, float(t)
+        row, urow, rhs_c, t = 16 * n, 16 * max(nu, 1), lib.rhs_c, float(t)
         for k in range(npts * m):
-            if rhs_c(px + k * row, pu + (k // m) * urow, t, pf + k * row):
+            if rhs_c(px + k * row, pu + k * urow, t, pf + k * row):
                 raise np.linalg.LinAlgError("singular matrix in the compiled right-hand side")
         return np.swapaxes(F.imag, 1, 2) / h
 

@@ -160,10 +160,9 @@ def straight_running(model, speed, inputs=None, drive_input="rear_wheel_torque",
 
     def jacobian(pp):
         if kern is not None:
-            # every column in one call of the compiled complex-step twin (the same derivatives)
+            # the unknowns' columns on the compiled complex-step twin (the same derivatives)
             x, u = assemble(pp)
-            A_full, B_full = kern.jacobian(0.0, x, u)
-            J = np.hstack([A_full[np.ix_(res_rows, unknown_cols)], B_full[res_rows][:, [i_drive]]])
+            J = kern.jacobian_columns(0.0, x, unknown_cols + [model.n_states + i_drive], u)[0][res_rows]
             return J * scale[:, None]
         cols = []
         for k in range(len(pp)):

@@ -197,6 +197,8 @@ def modes_of_matrices(matrices, state_names, sort=True, eig=None):
     except np.linalg.LinAlgError:
         left_all = np.array([_left(v) for v in vec_all])
     names, R = _role_matrix(state_names)
+    if len(lam_all) < 3:         # one or two matrices: the scalar rules cost less than the array set-up
+        return [_modes_one(lam, vecs, left, names, R, sort) for lam, vecs, left in zip(lam_all, vec_all, left_all)]
     p = np.abs(vec_all * np.swapaxes(left_all, 1, 2))
     shares = R @ (p / p.sum(axis=1, keepdims=True))          # (points, roles, modes)
     labels = _classify_all(lam_all, names, shares)

@@ -65,7 +65,7 @@ def test_vectorised_mode_rules_equal_the_scalar_rules(machine):
     """Every shipped machine, at speeds where its modes differ (tyre lags,
     wheel hop, suspension pitch, rider lean, twist, weave, wobble...)."""
     mats = []
-    for v in (2.0, 8.0, 20.0, 45.0):
+    for v in (2.0, 5.0, 8.0, 14.0, 20.0, 30.0, 45.0, 60.0):
         model = model_at_speed(machine, v)
         try:
             x, u = operating_state(model, v)
@@ -73,7 +73,7 @@ def test_vectorised_mode_rules_equal_the_scalar_rules(machine):
             continue
         lin = linearise(model, x, u)
         mats.append(lin.A)
-    assert mats
+    assert len(mats) >= 3          # (fewer go by the scalar rules anyway)
     A = np.array(mats)
     lam, vec = np.linalg.eig(A)
     names, R = modal._role_matrix(lin.state_names)

@@ -115,25 +115,28 @@ def _upright_speed_sweep(machine, values, overrides, edits, progress):
     previous one, the linearisations and eigen-decompositions batched.
     None for machines rebuilt per speed (the Sharp models' speed parameter)."""
     from cycle_sim.model.equilibrium import straight_running
-    from cycle_sim.model.operating import check_speed, straight_running_state
+    from cycle_sim.model.operating import check_speed, straight_running_states
 
     model = model_at_speed(machine, float(values[0]), overrides=overrides, edits=edits)
     if model.speed_parameter:
         return None
-    states, inputs, solved = [], [], []
-    for i, v in enumerate(values):
-        v = float(v)
-        if model.constraints:
-            states.append(straight_running_state(model, v))
-            inputs.append(np.zeros(len(model.inputs)))
-        else:
+    if model.constraints:
+        # exact kinematic states, all speeds at once
+        states = straight_running_states(model, values)
+        inputs = np.zeros((len(states), len(model.inputs)))
+        for i in range(len(values) if progress else 0):
+            progress(i + 1, len(values))
+    else:
+        states, inputs, solved = [], [], []
+        for i, v in enumerate(values):
+            v = float(v)
             check_speed(model, v)
             steady = straight_running(model, v, guess=_predicted(solved, v))
             solved.append(steady)
             states.append(steady.x)
             inputs.append(steady.inputs)
-        if progress:
-            progress(i + 1, len(values))
+            if progress:
+                progress(i + 1, len(values))
     A, state_names, last = state_matrices(model, states, inputs)
     lam, vec = np.linalg.eig(A)
     mode_lists = modes_of_matrices(A, state_names, eig=(lam, vec))
@@ -181,13 +184,15 @@ def root_locus(machine, values, parameter="speed", speed=None, roll=0.0, overrid
 def _locus(name, values, parameter, speed, roll, eigs, vecs, mode_lists, model, lin):
     tracks = track_modes(eigs, vecs)
     # each track point takes the name of the nearest mode (modes have im >= 0)
-    names = [[None] * len(mode_lists) for _ in range(tracks.shape[1])]
+    npts, width = len(mode_lists), max((len(ml) for ml in mode_lists), default=0)
+    lam = np.full((npts, max(width, 1)), np.inf, dtype=complex)      # padding is never nearest
+    label = np.empty((npts, max(width, 1)), dtype=object)
     for p, ml in enumerate(mode_lists):
-        lam = np.array([m.eigenvalue for m in ml])
-        targets = tracks[p].real + 1j * np.abs(tracks[p].imag)
-        nearest = np.argmin(np.abs(lam[None, :] - targets[:, None]), axis=1)
-        for j, k in enumerate(nearest):
-            names[j][p] = ml[k].name
+        lam[p, :len(ml)] = [m.eigenvalue for m in ml]
+        label[p, :len(ml)] = [m.name for m in ml]
+    targets = tracks.real + 1j * np.abs(tracks.imag)
+    nearest = np.argmin(np.abs(lam[:, None, :] - targets[:, :, None]), axis=2)
+    names = np.take_along_axis(label, nearest, axis=1).T.tolist()
     if parameter != "speed":
         # carry the names of the first point along each track, and rename the
         # modes of every point accordingly

@@ -727,6 +727,59 @@ class CompiledRHS:
             raise np.linalg.LinAlgError("singular matrix in the compiled right-hand side")
         return J[:, :n], J[:, n:]
 
+    def jacobians(self, t, X, U=None, h=1e-30, wrt_inputs=False):
+        """:meth:`jacobian` at every row of X (and U): (N, n, n [+ nu]) stacked
+        [df/dx | df/du], each point the same C call on the rows in place (a
+        sweep pays no per-point array set-up)."""
+        if self._jac is None:
+            self._part("cs")
+        n, nu = self.n, self.nu
+        X = np.ascontiguousarray(X, dtype=float).reshape(-1, n)
+        npts = len(X)
+        U = (np.zeros((npts, max(nu, 1))) if U is None or not nu
+             else np.ascontiguousarray(U, dtype=float).reshape(npts, nu))
+        m = n + (nu if wrt_inputs else 0)
+        J = np.empty((npts, n, m))
+        px, pu, pj = X.ctypes.data, U.ctypes.data, J.ctypes.data
+        sx, su, sj = X.strides[0], U.strides[0], J.strides[0]
+        jac, t, h, ncol = self._jac, float(t), float(h), m - n
+        for k in range(npts):
+            if jac(px + k * sx, pu + k * su, t, h, ncol, pj + k * sj):
+                raise np.linalg.LinAlgError("singular matrix in the compiled right-hand side")
+        return J
+
+    def jacobian_columns(self, t, X, cols, U=None, h=1e-30):
+        """Only the columns ``cols`` of [df/dx | df/du] (indices >= n are
+        inputs) at every row of X (and U): (N, n, len(cols)), the values of
+        :meth:`jacobian`'s columns (the same complex step x_c + i h through
+        the same C twin), for callers that need fewer columns than all."""
+        if self._jac is None:
+            self._part("cs")
+        lib = self._libs["cs"]
+        lib.rhs_c.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p]
+        lib.rhs_c.restype = ctypes.c_int
+        n, nu = self.n, self.nu
+        X = np.asarray(X, dtype=float).reshape(-1, n)
+        cols = np.asarray(cols, dtype=np.intp)
+        npts, m = len(X), len(cols)
+        if np.any((cols < 0) | (cols >= n + nu)):
+            raise IndexError(f"jacobian_columns: columns {cols.tolist()} outside 0..{n + nu - 1}")
+        XC = np.repeat(X.astype(complex)[:, None, :], m, axis=1)       # (N, m, n): one perturbed point per column
+        UC = np.zeros((npts, m, max(nu, 1)), dtype=complex)
+        if U is not None and nu:
+            UC[:, :, :nu] = np.asarray(U, dtype=float).reshape(npts, 1, nu)
+        on_x = np.flatnonzero(cols < n)
+        on_u = np.flatnonzero(cols >= n)
+        XC[:, on_x, cols[on_x]] += 1j * h
+        UC[:, on_u, cols[on_u] - n] += 1j * h
+        F = np.empty((npts, m, n), dtype=complex)
+        px, pu, pf = XC.ctypes.data, UC.ctypes.data, F.ctypes.data
+        row, urow, rhs_c, t = 16 * n, 16 * max(nu, 1), lib.rhs_c, float(t)
+        for k in range(npts * m):
+            if rhs_c(px + k * row, pu + k * urow, t, pf + k * row):
+                raise np.linalg.LinAlgError("singular matrix in the compiled right-hand side")
+        return np.swapaxes(F.imag, 1, 2) / h
+
 
 # 'auto' for trims and linearisations: numpy evaluations spent per model key
 # before its kernel is built (a rent-or-buy rule: a sweep over one machine

@@ -42,12 +42,32 @@ def reference_locus(machine, speeds):
     return tracks, track_names, mode_lists
 
 
+def _split_pairs_aligned(fast, ref, names, tol=1e-10):
+    """``ref`` and its track names with the two tracks of a complex pair
+    exchanged where ``fast`` continues them the other way after they split
+    into two real eigenvalues: which real branch continues which conjugate is
+    a convention, decided by the last bits of the eigenvalues there."""
+    ref, names = ref.copy(), [list(n) for n in names]
+    close = lambda a, b: np.abs(a - b) <= tol * (1.0 + np.abs(b))
+    for j in range(ref.shape[1]):
+        for p in range(ref.shape[0]):
+            if close(fast[p, j], ref[p, j]):
+                continue
+            k = next(k for k in range(ref.shape[1]) if close(fast[p, j], ref[p, k]))
+            assert np.any(close(ref[:p, j], np.conj(ref[:p, k]))) and abs(ref[p, j].imag) < tol, (j, k, p)
+            ref[p:, [j, k]] = ref[p:, [k, j]]
+            for q in range(p, ref.shape[0]):
+                names[j][q], names[k][q] = names[k][q], names[j][q]
+    return ref, names
+
+
 @pytest.mark.parametrize("machine, speeds", [("whipple_benchmark", np.linspace(0.0, 10.0, 101)),
                                              ("sl2001", np.linspace(5.0, 60.0, 60))])
 def test_fast_speed_sweep_equals_the_point_by_point_reference(machine, speeds):
     locus = root_locus(machine, speeds)
     tracks, track_names, mode_lists = reference_locus(machine, speeds)
     assert locus.tracks.shape == tracks.shape
+    tracks, track_names = _split_pairs_aligned(locus.tracks, tracks, track_names)
     assert np.max(np.abs(locus.tracks - tracks) / (1.0 + np.abs(tracks))) < 1e-10
     assert locus.names == track_names
     for got, ref in zip(locus.mode_lists, mode_lists):

@@ -16,6 +16,7 @@ tests/test_offline_stretches.py checks it against the loop above to 1e-10.
 """
 from __future__ import annotations
 
+import math
 import time
 from typing import Any, Dict, List, Optional
 
@@ -28,10 +29,16 @@ from cycle_sim.run.run import Run
 from cycle_sim.run.scenario import Scenario
 
 
-def run_offline(sc: Scenario, duration: Optional[float] = None, stretches: bool = False) -> Dict[str, Any]:
+def run_offline(sc: Scenario, duration: Optional[float] = None, stretches: bool = False,
+                compiled: Optional[bool] = None) -> Dict[str, Any]:
     """Run ``sc`` for ``duration`` (default the scenario's) seconds; arrays per exchange.
 
     Pins CYCLE_SIM_FAST as the dynamics node does (``sc.fast``) while it runs.
+    ``compiled`` (with ``stretches``): the whole run in the compiled loop
+    (part "loop") when the controller and road have a C form: True builds
+    the part if needed, False never uses it, None (default) uses it when it
+    is cached or the run has at least LOOP_AUTO_STEPS RK4 steps (a build
+    costs a few seconds).  'loop' in the result says which path ran.
 
     Returns {'time', 'state' (n, 1 + states) as /cycle/state, 'outputs' as
     /cycle/outputs, 'cmd' [dict], 'road' (n, wheels) heights, 'state_names',
@@ -46,7 +53,7 @@ def run_offline(sc: Scenario, duration: Optional[float] = None, stretches: bool 
         raise ConfigError(f"run_offline duration {duration!r}: expected > 0 s")
     saved = os.environ.get("CYCLE_SIM_FAST")
     try:
-        return _run_stretches(sc, duration) if stretches else _run(sc, duration)
+        return _run_stretches(sc, duration, compiled) if stretches else _run(sc, duration)
     finally:                              # the caller's process keeps its own setting
         if saved is None:
             os.environ.pop("CYCLE_SIM_FAST", None)
@@ -97,13 +104,13 @@ def _run(sc: Scenario, duration: Optional[float]) -> Dict[str, Any]:
     return {"time": np.array([s[0] for s in states]), "state": np.array(states), "outputs": np.array(outputs),
             "cmd": cmds, "road": np.array(roads), "state_names": view.state_names,
             "output_names": view.output_names, "initial": run.initial_info, "suspension_events": events,
-            "stopped": stopped, "wall_seconds": time.perf_counter() - wall}
+            "stopped": stopped, "wall_seconds": time.perf_counter() - wall, "loop": "python"}
 
 
 BLOCK = 50      # exchanges per block of outputs and checks
 
 
-def _run_stretches(sc: Scenario, duration: Optional[float]) -> Dict[str, Any]:
+def _run_stretches(sc: Scenario, duration: Optional[float], compiled: Optional[bool] = None) -> Dict[str, Any]:
     """run_offline's arrays, the controller between compiled stretches (module doc)."""
     run = Run.from_scenario(sc, duration)
     sim, view, kernel = run.sim, run.view, run.kernel
@@ -115,6 +122,10 @@ def _run_stretches(sc: Scenario, duration: Optional[float]) -> Dict[str, Any]:
     ctl = Controller(sc.controller, initial) if sc.controller is not None else None
     surface = RoadSurface(make_profile(sc.road), sc.road["coordinate"])
     flat = type(surface.profile).__name__ == "RoadProfile"      # h = 0 everywhere: no query needed
+    if compiled is not False:
+        plan = _loop_plan(run, ctl, surface)
+        if plan is not None and _loop_available(run, compiled):
+            return _run_loop(run, ctl, plan)
     # the controller reads a few states by name (topic signs): only those are converted
     need = [] if ctl is None else ctl.required_states()
     cols = [(nm, model.state_names.index(nm), float(view.state_signs[model.state_names.index(nm)]))
@@ -200,7 +211,152 @@ def _run_stretches(sc: Scenario, duration: Optional[float]) -> Dict[str, Any]:
     sim.x, sim.k = x, k
     return {"time": T, "state": state, "outputs": outputs, "cmd": cmds[:m], "road": roads[:m],
             "state_names": view.state_names, "output_names": view.output_names, "initial": run.initial_info,
-            "suspension_events": events, "stopped": stopped, "wall_seconds": wall}
+            "suspension_events": events, "stopped": stopped, "wall_seconds": wall, "loop": "stretches"}
+
+
+# ---------------------------------------------------------------------------
+# the whole run in C (part "loop", cycle_sim/model/codegen/loop_c.py)
+
+LOOP_AUTO_STEPS = 20000     # 'auto': build the loop part for runs of at least this many RK4 steps
+LOOP_CHUNK_STEPS = 2000     # RK4 steps per C call: outputs and travel checks after each (a stop cuts there)
+
+
+def _loop_plan(run, ctl, surface):
+    """(P, I, M, command names) of the compiled loop for this run, or None when
+    the controller or road has no C form (a rider, an ISO 8608 or csv road, a
+    command or state the model does not have)."""
+    from cycle_sim.model.codegen import loop_c
+    from cycle_sim.world import road as rd
+
+    model, view, sim = run.sim.model, run.view, run.sim
+    prof = surface.profile
+    kinds = {rd.RoadProfile: "flat", rd.Incline: "incline", rd.Sine: "sine", rd.Bump: "bump", rd.Step: "step"}
+    kind = kinds.get(type(prof))
+    nw = len(model.wheels)
+    if kind is None or nw > 8:
+        return None
+    p = dict.fromkeys(loop_c.P_NAMES, 0.0)
+    i = dict.fromkeys(loop_c.I_NAMES, -1)
+    p["road_kind"] = float(loop_c.ROAD_KINDS.index(kind))
+    p["r_coord_x"] = 1.0 if surface.coordinate == "x" else 0.0
+    p["r_start"] = float(getattr(prof, "start", 0.0))
+    if kind == "incline":
+        p["r_tan"] = math.tan(prof.angle)          # Python's tan, as Incline.height takes it
+    elif kind == "sine":
+        p["r_amp"], p["r_wavelength"] = float(prof.amplitude), float(prof.wavelength)
+    elif kind in ("bump", "step"):
+        p["r_height"], p["r_length"] = float(prof.height_m), float(prof.length)
+    names: List[str] = []
+    if ctl is not None:
+        spec = ctl.spec
+        sp, ln, ex = ctl.speed, ctl.lean, ctl.excitation
+        states = model.state_names
+        if any(nm not in states for nm in ctl.required_states()):
+            return None
+        col = lambda nm: names.index(nm) if nm in names else (names.append(nm) or len(names) - 1)
+        sign = lambda nm: float(view.state_signs[states.index(nm)])
+        if sp is not None:
+            p.update(sp_on=1.0, v0=sp.v_initial, acc=sp.acceleration, ramp_start=sp.ramp_start,
+                     v_ref_min=sp.v_ref_min, s_kp=sp.kp, s_ki=sp.ki, split=sp.brake_split, s_ff=sp.feedforward,
+                     s_max=sp.max_torque, sgn_speed=sign(spec["speed"]["speed_state"]))
+            i["i_speed"] = states.index(spec["speed"]["speed_state"])
+            i["c_rear"], i["c_front"] = col(spec["speed"]["rear_input"]), col(spec["speed"]["front_input"])
+            if i["c_rear"] == i["c_front"]:
+                return None              # one input for both: the dict keeps the front moment; left to Python
+        if ln is not None:
+            p.update(ln_on=1.0, roll_ref=ln.roll_ref, l_kp=ln.kp, l_ki=ln.ki, l_kd=ln.kd, l_ff=ln.feedforward,
+                     l_max=ln.max_torque, sgn_roll=sign(spec["lean"]["roll_state"]),
+                     sgn_rate=sign(spec["lean"]["roll_rate_state"]))
+            i["i_roll"] = states.index(spec["lean"]["roll_state"])
+            i["i_rate"] = states.index(spec["lean"]["roll_rate_state"])
+            if spec["lean"]["steer_input"] in names:
+                return None              # the steer command overwrites a speed one: left to Python
+            i["c_steer"] = col(spec["lean"]["steer_input"])
+        if ex.kind != "none":
+            p.update(ex_kind=float(loop_c.EXCITATION_KINDS.index(ex.kind)), ex_amp=ex.amplitude, ex_start=ex.start,
+                     ex_dur=ex.duration, ex_f0=ex.frequency, ex_f1=ex.frequency_end,
+                     ex_base=float(ctl.initial.get(ex.input, 0.0)))
+            i["c_ex"] = col(ex.input)
+    if any(nm not in model.inputs for nm in names):
+        return None                      # compose_inputs names the unknown input
+    i["nw"], i["nc"] = nw, len(names)
+    slots = [model.inputs.index(nm) for nm in names]
+    signs = [float(view.input_signs[j]) for j in slots]
+    road_slots = [-1 if j is None else j for j in sim.road_index]
+    P = np.array([float(p[k]) for k in loop_c.P_NAMES] + signs, dtype=float)
+    I = np.array([int(i[k]) for k in loop_c.I_NAMES] + slots + road_slots, dtype=np.intc)
+    M = np.zeros(len(loop_c.M_NAMES) + 3 * nw)
+    return P, I, M, names
+
+
+def _loop_available(run, compiled):
+    from cycle_sim.model.codegen.tracer import TracingError
+    from cycle_sim.model.compiled import CompileError, _warn_once
+
+    kernel = run.kernel
+    build = bool(compiled) or run.n_exchanges * run.sim.substeps >= LOOP_AUTO_STEPS
+    try:
+        return kernel.loop_ready(build=build)
+    except (TracingError, CompileError, OSError) as err:
+        _warn_once(f"cycle_sim: compiled lockstep loop unavailable ({err}); the controllers run in Python")
+        return False
+
+
+def _run_loop(run, ctl, plan) -> Dict[str, Any]:
+    """run_offline's arrays from the compiled loop: chunks of exchanges in C, the
+    outputs of each chunk in one call and the travel checks on them (a stop
+    cuts the run at the same exchange as the reference loop)."""
+    from cycle_sim.errors import NumericalError
+
+    sim, view, kernel, model = run.sim, run.view, run.kernel, run.sim.model
+    P, I, M, names = plan
+    n = run.n_exchanges + 1
+    last = n - 1
+    exchange_ns, substeps, h = sim.exchange_ns, sim.substeps, sim.dt
+    X = np.empty((n, model.n_states))
+    U = np.empty((n, len(model.inputs)))
+    CMD = np.empty((n, len(names)))
+    RD = np.empty((n, len(model.wheels)))
+    T = np.arange(n, dtype=np.int64) * exchange_ns / 1e9
+    x = sim.x.copy()
+    u0 = np.ascontiguousarray(sim.inputs0, dtype=float)
+    u_prev = u0.copy()                    # the poses take the inputs applied before (Simulator.inputs)
+    chunk = max(1, LOOP_CHUNK_STEPS // substeps)
+    events: List[str] = []
+    stopped: Optional[str] = None
+    Y = out_names = None
+    wall = time.perf_counter()
+    a = 0
+    while True:
+        b = min(a + chunk, n)
+        status, rows, done = kernel.loop(P, I, M, x, u_prev, u0, a, b - a, last, exchange_ns, h, substeps,
+                                         X[a:b], U[a:b], CMD[a:b], RD[a:b])
+        hi = a + rows
+        out_names, Yc = kernel.outputs_rows(T[a:hi], X[a:hi], U[a:hi])
+        if Y is None:
+            Y = np.empty((n, len(out_names)))
+        Y[a:hi] = Yc
+        end, stop, new = run.travel.scan(T[a:hi], {nm: Yc[:, j] for j, nm in enumerate(out_names)})
+        events += new
+        if end is not None:
+            stopped, m = stop, a + end + 1
+            break
+        if status != 0:
+            t_fail = ((hi - 1) * exchange_ns + done * sim.step_ns) / 1e9
+            raise NumericalError(f"{model.name}: {'singular matrix' if status == 1 else 'non-finite state'} "
+                                 f"in the compiled right-hand side at t = {t_fail:.6g} s: the run stopped there")
+        if hi >= n:
+            m = n
+            break
+        a = hi
+    cmds = [dict(zip(names, row)) for row in CMD[:m].tolist()] if ctl is not None else []
+    wall = time.perf_counter() - wall
+    state = np.column_stack([T[:m], X[:m] * view._ssign])
+    outputs = _topic_outputs(view, model, T[:m], U[:m], Y[:m], out_names)
+    sim.x, sim.k = X[m - 1].copy(), m - 1
+    return {"time": T[:m].copy(), "state": state, "outputs": outputs, "cmd": cmds, "road": RD[:m].copy(),
+            "state_names": view.state_names, "output_names": view.output_names, "initial": run.initial_info,
+            "suspension_events": events, "stopped": stopped, "wall_seconds": wall, "loop": "compiled"}
 
 
 def _check_rows(run, view, X, U, a, b, exchange_ns, events, acc):

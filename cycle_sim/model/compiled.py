@@ -913,9 +913,11 @@ def main(argv=None):
 
 # the machines whose kernels the setup step builds, and the parts: dx/dt and
 # RK4 (simulations, trims), outputs (recorded runs), complex step (Jacobians:
-# trims, linearisations, root loci); poses (ROS publishers) are left to first use
+# trims, linearisations, root loci), the whole-run lockstep loop (cycle-sim run
+# --offline, which builds it itself only for long runs); poses (ROS publishers)
+# are left to first use
 SHIPPED = ("sl2001", "sharp1971", "sharp1994", "whipple_benchmark")
-SHIPPED_PARTS = ("rhs", "outs", "cs")
+SHIPPED_PARTS = ("rhs", "outs", "cs", "loop")
 
 
 def build_shipped(names=SHIPPED, parts=SHIPPED_PARTS, workers=None):
@@ -957,7 +959,7 @@ def build_shipped(names=SHIPPED, parts=SHIPPED_PARTS, workers=None):
     return status
 
 
-PARTS_ALL = ("rhs", "outs", "poses", "cs")
+PARTS_ALL = ("rhs", "outs", "poses", "cs", "loop")
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -13,6 +13,16 @@ the outputs are evaluated in blocks of exchanges (one C call each), the
 suspension checks run on those rows in order (the run is cut at the same
 exchange), and a flat road is not queried (its heights are zero).
 tests/test_offline_stretches.py checks it against the loop above to 1e-10.
+
+When the controller is the thesis's (speed PI, lean PID, excitations) and the
+road a closed form (flat, sine, bump, step, incline), ``stretches=True`` runs
+the whole loop in C instead (part "loop" of the kernel, built by the setup
+step or on first use, ``compiled=``): controllers, the road at the traced
+contact points and RK4 per exchange in one call per chunk of exchanges,
+recording states, inputs, commands and heights; the outputs and suspension
+checks then run on each chunk's rows as above.  ISO 8608 and csv roads, and
+riders, keep the Python stretches.  tests/test_compiled_loop.py checks it
+against the reference loop to 1e-10.
 """
 from __future__ import annotations
 
@@ -37,8 +47,8 @@ def run_offline(sc: Scenario, duration: Optional[float] = None, stretches: bool 
     ``compiled`` (with ``stretches``): the whole run in the compiled loop
     (part "loop") when the controller and road have a C form: True builds
     the part if needed, False never uses it, None (default) uses it when it
-    is cached or the run has at least LOOP_AUTO_STEPS RK4 steps (a build
-    costs a few seconds).  'loop' in the result says which path ran.
+    is cached or the run has at least LOOP_AUTO_EXCHANGES exchanges (a
+    build costs several seconds).  'loop' in the result says which path ran.
 
     Returns {'time', 'state' (n, 1 + states) as /cycle/state, 'outputs' as
     /cycle/outputs, 'cmd' [dict], 'road' (n, wheels) heights, 'state_names',
@@ -217,7 +227,10 @@ def _run_stretches(sc: Scenario, duration: Optional[float], compiled: Optional[b
 # ---------------------------------------------------------------------------
 # the whole run in C (part "loop", cycle_sim/model/codegen/loop_c.py)
 
-LOOP_AUTO_STEPS = 20000     # 'auto': build the loop part for runs of at least this many RK4 steps
+# 'auto': build the loop part (a compile of several seconds, like the rhs part's) for runs of at least
+# this many exchanges; the Python stretches cost about 70 us more per exchange (bench/README.md), so
+# a build repays itself after about 50 000 exchanges (rent or buy); the setup step builds it anyway
+LOOP_AUTO_EXCHANGES = 50000
 LOOP_CHUNK_STEPS = 2000     # RK4 steps per C call: outputs and travel checks after each (a stop cuts there)
 
 
@@ -294,7 +307,7 @@ def _loop_available(run, compiled):
     from cycle_sim.model.compiled import CompileError, _warn_once
 
     kernel = run.kernel
-    build = bool(compiled) or run.n_exchanges * run.sim.substeps >= LOOP_AUTO_STEPS
+    build = bool(compiled) or run.n_exchanges >= LOOP_AUTO_EXCHANGES
     try:
         return kernel.loop_ready(build=build)
     except (TracingError, CompileError, OSError) as err:

@@ -94,7 +94,8 @@ def run_offline(args):
     summary = {"scenario": sc.name, "machine": sc.machine, "mode": "offline", "sim_seconds": sim,
                "step_s": sc.dt, "exchange_period_s": sc.exchange_period, "exchanges": len(res["time"]),
                "loop_wall_seconds": wall, "realtime_factor": sim / wall if wall > 0 else None,
-               "cpu_seconds": cpu, "stopped": res["stopped"], "suspension_events": res["suspension_events"]}
+               "cpu_seconds": cpu, "stopped": res["stopped"], "suspension_events": res["suspension_events"],
+               "loop": res.get("loop")}
     names = res["state_names"]
     for nm in ("u_fwd", "roll"):
         if nm in names:
@@ -108,7 +109,7 @@ def run_offline(args):
         print(json.dumps(summary, default=str))
     else:
         print(f"{sc.name}: offline - {sim:g} s simulated in {wall:.2f} s ({summary['realtime_factor']:.1f} x real time; "
-              f"RK4 {sc.dt:g} s, controller every {sc.exchange_period:g} s)")
+              f"RK4 {sc.dt:g} s, controller every {sc.exchange_period:g} s; {res.get('loop')} loop)")
         for ev in res["suspension_events"]:
             print(f"  {ev}")
         if args.out:

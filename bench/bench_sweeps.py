@@ -44,6 +44,33 @@ def interleaved(fns, repeat):
     return [np.array(t) for t in times], outs
 
 
+def measure(repeat=30):
+    """Rows for bench/run.py: the two loci (median ms) with their targets, the
+    peer (BicycleParameters, median of the same rounds) as the baseline."""
+    speeds = np.linspace(0.0, 10.0, 101)
+    fns = [lambda: root_locus("whipple_benchmark", speeds), lambda: root_locus("sl2001", np.linspace(5.0, 60.0, 60))]
+    try:
+        from bicycleparameters.models import Meijaard2007Model
+        from bicycleparameters.parameter_sets import Meijaard2007ParameterSet
+        par = json.loads((ROOT / "tests" / "data" / "meijaard2007_benchmark.json").read_text())["parameters"]
+        peer = Meijaard2007Model(Meijaard2007ParameterSet({**par, "v": 0.0}, True))
+        fns.append(lambda: peer.calc_eigen(v=speeds)[0])
+    except ImportError:
+        peer = None
+    times, _ = interleaved(fns, repeat)
+    rows = []
+    if peer is not None:
+        ratio = np.median(times[0] / times[2])
+        rows.append({"name": "root locus whipple 101 speeds / BicycleParameters (per-round median)", "value": ratio,
+                     "unit": "x peer", "target": 3.0,
+                     "note": f"(ours {np.median(times[0]) * 1e3:.1f} ms, peer {np.median(times[2]) * 1e3:.1f} ms)"})
+    rows.append({"name": "root locus whipple 101 speeds", "value": float(np.median(times[0])), "unit": "s",
+                 "target": 0.035, "baseline": float(np.median(times[2])) if peer is not None else None})
+    rows.append({"name": "root locus sl2001 60 speeds", "value": float(np.median(times[1])), "unit": "s",
+                 "target": 0.1})
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=30)

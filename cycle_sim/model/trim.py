@@ -234,6 +234,11 @@ def solve_steady(model, speed, roll=0.0, x_guess=None, inputs_guess=None, free_i
         z, r = z_new, r_new
         if np.max(np.abs(r)) < tol and np.max(np.abs(lam * step)) < 1e-7:
             break
+        # at the rounding floor: the Newton step no longer moves z (below 1e-12
+        # of it) and the residual is within 100 tol; double precision does no
+        # better on rows such as d(Fy)/dt, whose terms are ~1e5 N/s
+        if np.max(np.abs(step)) < 1e-12 * max(1.0, np.max(np.abs(z))) and np.max(np.abs(r)) < 100 * tol:
+            break
     else:
         worst = np.argsort(-np.abs(r))[:3]
         detail = ", ".join(f"d({names[eq_rows[k]]})/dt = {r[k]:.3g}" for k in worst)

@@ -252,7 +252,8 @@ def graph(skip):
             continue
         rhs = r.get("rhs", "")
         # issue 19: 2x at a 1 kHz exchange in both forms (one process, one process per node)
-        target = 2.0 if r["case"].startswith("1 kHz exchange") else None
+        target = 2.0 if (r["case"].startswith("1 kHz exchange") and rhs == "compiled"
+                         and r["how"] in ("one process", "one process per node")) else None
         base = next((b["sim_per_wall"] for b in rows if b["case"] == r["case"] and b.get("rhs", "") == rhs
                      and b["how"].startswith("no ROS")), None)
         row("graph", f"{r['case']}, {rhs} RHS, {r['how']}", r["sim_per_wall"], "sim s/s", target=target,
@@ -261,14 +262,15 @@ def graph(skip):
         note="(max resident set over the benchmark's processes)")
 
 
-def issue19(repeats=3):
+def issue19(repeats=3, root=None):
     """Issue 19: the figures where users meet them, through the commands (fresh
     processes; the commands' JSON gives the run's own time, the process wall
-    time is printed beside it)."""
+    time is printed beside it).  ``root``: another checkout whose commands are
+    timed (a before/after in one session); the sweeps always run here."""
     from bench_riders import once
 
-    print("issue 19: through the commands (best of %d fresh processes)" % repeats)
-    root = str(HERE.parent)
+    root = str(root or HERE.parent)
+    print(f"issue 19: through the commands of {root} (best of {repeats} fresh processes)")
 
     def best(argv, key="loop"):
         once(root, argv)        # warm-up: kernels and rider gains cached, as after a user's first run
@@ -322,6 +324,8 @@ def issue19(repeats=3):
         from bench_sweeps import measure as sweeps
     except ImportError:
         sweeps = None
+    if root != str(HERE.parent):
+        sweeps = None          # in-process: this checkout's code only
     if sweeps is not None:
         for r in sweeps(repeats):
             row("issue19", r["name"], r["value"], r["unit"], target=r.get("target"), baseline=r.get("baseline"),
@@ -333,7 +337,15 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="skip the slow numpy baselines of the analysis tasks")
     ap.add_argument("--no-graph", action="store_true", help="skip the ROS graph benchmark")
     ap.add_argument("--json", metavar="FILE", help="also write every figure as JSON")
+    ap.add_argument("--issue19", action="store_true", help="only the issue-19 section")
+    ap.add_argument("--root", metavar="CHECKOUT", help="with --issue19: time another checkout's commands")
+    ap.add_argument("--repeat", type=int, default=3, help="fresh processes per command figure (best of N)")
     args = ap.parse_args(argv)
+    if args.issue19:
+        issue19(args.repeat, args.root)
+        if args.json:
+            Path(args.json).write_text(json.dumps({"environment": versions(), "figures": ROWS}, indent=1))
+        return 0
     info = versions()
     for k, v in info.items():
         print(f"{k:>10}: {v}")
@@ -343,7 +355,7 @@ def main(argv=None):
     rhs_table()
     pure_model()
     analysis(args.quick)
-    issue19()
+    issue19(args.repeat)
     if args.json:
         Path(args.json).write_text(json.dumps({"environment": info, "figures": ROWS}, indent=1))
     return 0

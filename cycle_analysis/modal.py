@@ -249,6 +249,19 @@ def _modes_one(lam, vecs, left, names, R, sort):
 _REAL_ROLES = ("roll", "steer", "lateral", "rider", "twist", "front_suspension", "rear_suspension", "pitch", "heave")
 
 
+def _role_sums(names, shares, zero):
+    """(role -> (points, modes) shares, p(*roles): their sum, added role by
+    role left to right as the scalar rules add them)."""
+    S = {r: shares[:, j, :] for j, r in enumerate(names)}
+
+    def p(*roles):
+        acc = zero
+        for r in roles:
+            acc = acc + S.get(r, zero)
+        return acc
+    return S, p
+
+
 def _classify_all(lam, names, shares):
     """``classify`` of every mode of a stack at once: (points, modes) names,
     the same rules in the same order and the same sums (role by role, left to
@@ -257,13 +270,7 @@ def _classify_all(lam, names, shares):
     if np.isnan(shares).any():
         return None
     zero = np.zeros(lam.shape)
-    S = {r: shares[:, j, :] for j, r in enumerate(names)}
-
-    def p(*roles):
-        acc = zero
-        for r in roles:
-            acc = acc + S.get(r, zero)
-        return acc
+    S, p = _role_sums(names, shares, zero)
 
     freq = np.abs(lam.imag)
     osc = freq > 1e-9
@@ -312,13 +319,7 @@ def _name_lateral_all(L, lam, names, shares, valid):
     if not fam.any():
         return
     zero = np.zeros(lam.shape)
-    S = {r: shares[:, j, :] for j, r in enumerate(names)}
-
-    def p(*roles):
-        acc = zero
-        for r in roles:
-            acc = acc + S.get(r, zero)
-        return acc
+    S, p = _role_sums(names, shares, zero)
 
     mag = np.abs(lam)
     damping = np.where(mag > 0, -lam.real / np.where(mag > 0, mag, 1.0), 0.0)

@@ -154,3 +154,16 @@ def test_road_options_on_the_commands(tmp_path):
     assert summary["road"]["iso_class"] == "B" and summary["steps"] == 3 * 200
     header = (out / "runs.csv").read_text().splitlines()[0].split(",")
     assert "road_seed" in header
+
+
+def test_ensemble_on_a_road_without_seeds_equals_the_single_run():
+    """A sine road is the same under every run (its rows made once per group)."""
+    from cycle_sim.run.ensemble import run_ensemble
+
+    ens = run_ensemble("sl2001", 13.0, 3, 0.5, road=SINE | {"start": 0.0}, seed=1)
+    run = _run(0.5)
+    res, _, _ = run.simulate(_schedule(run, SINE | {"start": 0.0}))
+    scale = np.maximum(1.0, np.abs(res.x).max(axis=0))
+    for r in range(3):
+        assert np.max(np.abs(res.x[-1] - ens.final[r]) / scale) < 1e-9
+    assert "road_seed" not in ens.draws

@@ -320,9 +320,14 @@ def run_ensemble(machine, speed, count, duration, step=1e-3, perturb=None, vary=
             x0g, u0g = starts[g]
             chunks = [rows_g[i:i + ROAD_CHUNK] for i in range(0, len(rows_g), ROAD_CHUNK)]
 
-            def one_road(ix, model=model, kern=kern, x0g=x0g, u0g=u0g):
-                cols, R = _road_rows(model, x0g, u0g, road, road_seeds[ix] if road_seeds is not None else [None] * len(ix),
-                                     speed, step, nsteps)
+            # a road without seeds is the same under every run: its rows once per group
+            shared = None if road_seeds is not None else _road_rows(model, x0g, u0g, road, [None], speed, step, nsteps)
+
+            def one_road(ix, model=model, kern=kern, x0g=x0g, u0g=u0g, shared=shared):
+                if shared is None:
+                    cols, R = _road_rows(model, x0g, u0g, road, road_seeds[ix], speed, step, nsteps)
+                else:
+                    cols, R = shared[0], np.broadcast_to(shared[1], (len(ix),) + shared[1].shape[1:])
                 Xc = np.ascontiguousarray(X[ix])
                 if kern is None:
                     res = _numpy_batch(model, Xc, U[ix], step, nsteps, every, sel, lim, cols, R)
